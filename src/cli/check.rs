@@ -1,0 +1,172 @@
+//! `vvl check PROFILE`.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use clap::Args;
+
+use vvl::geometry::{CheckParams, CheckReport, DEFAULT_ANGLE_TOL_DEG, DEFAULT_MIN_FACET_WIDTH_M, DEFAULT_MIN_MARGIN_M, check};
+use vvl::hydraulics::PortCGeometry;
+use vvl::record::{finish_recording, golden, open_recording, record_check, write_atomic};
+use vvl::scene::{ProfileForm, load_profile};
+
+use super::{EXIT_FAILED, EXIT_OK, Pair};
+
+/// Arguments of `vvl check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// Sprag cam profile: JSON (`outline_mm` or `facets`) or CSV (`x_mm,y_mm`).
+    profile: PathBuf,
+    /// World direction of the shift axis (deg).
+    #[arg(long, default_value_t = 90.0, allow_negative_numbers = true)]
+    shift_deg: f64,
+    /// End stops LO,HI (deg).
+    #[arg(long, default_value = "0,105", allow_hyphen_values = true)]
+    swing_deg: Pair,
+    /// Middle lock angle (deg) [default: the reference actuator's port C angle, 52.5].
+    #[arg(long, allow_negative_numbers = true)]
+    middle_deg: Option<f64>,
+    /// Required lock margin (mm).
+    #[arg(long, default_value_t = DEFAULT_MIN_MARGIN_M * 1e3)]
+    min_margin_mm: f64,
+    /// Half-width of the port-C dead band (deg) [default: the reference actuator's, 2.728].
+    #[arg(long)]
+    dead_band_deg: Option<f64>,
+    /// Static friction coefficient μ at the retainer face (0: no friction).
+    #[arg(long, default_value_t = 0.0)]
+    friction: f64,
+    /// Sampling step of the curve (deg); locks and basin edges are solved exactly.
+    #[arg(long, default_value_t = 0.01)]
+    step_deg: f64,
+    /// Tolerance on the lock angles (deg).
+    #[arg(long, default_value_t = DEFAULT_ANGLE_TOL_DEG)]
+    angle_tol_deg: f64,
+    /// Narrowest flush facet that counts as a lock (mm); narrower ones are taken as the
+    /// discretised curvature of a flank.
+    #[arg(long, default_value_t = DEFAULT_MIN_FACET_WIDTH_M * 1e3)]
+    min_facet_mm: f64,
+    /// Print the JSON report on stdout (instead of the summary).
+    #[arg(long)]
+    json: bool,
+    /// Write the JSON report to FILE (atomically).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Write a Rerun recording (.rrd) of the swing to FILE.
+    #[arg(long, value_name = "FILE")]
+    rrd: Option<PathBuf>,
+    /// Add the sampled curve to the report.
+    #[arg(long)]
+    samples: bool,
+    /// Compare the report with a golden one; every difference is listed, exit 1 on any.
+    #[arg(long, value_name = "GOLDEN.json")]
+    expect: Option<PathBuf>,
+    /// With --expect: write the report as the new golden instead of comparing.
+    #[arg(long, requires = "expect")]
+    bless: bool,
+}
+
+pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
+    let port = PortCGeometry::reference();
+    let params = CheckParams {
+        shift: a.shift_deg.to_radians(),
+        swing: (a.swing_deg.0.to_radians(), a.swing_deg.1.to_radians()),
+        middle: a.middle_deg.map_or(port.center, f64::to_radians),
+        min_margin: a.min_margin_mm * 1e-3,
+        dead_band: a.dead_band_deg.map_or(port.dead_band_half_width(), f64::to_radians),
+        friction: a.friction,
+        step: a.step_deg.to_radians(),
+        angle_tol: a.angle_tol_deg.to_radians(),
+        min_facet_width: a.min_facet_mm * 1e-3,
+    };
+    params.validate().map_err(vvl::Error::from)?;
+    let profile = load_profile(&a.profile)?;
+    let result = check(&profile.name, &profile.outline, &params).map_err(vvl::Error::from)?;
+    let mut report = result.report.clone();
+    if a.samples {
+        report.samples = Some(result.samples.clone());
+    }
+    let json = serde_json::to_string_pretty(&report).context("serialising the report")? + "\n";
+
+    if let Some(out) = &a.out {
+        write_atomic(out, json.as_bytes())?;
+    }
+    if let Some(path) = &a.rrd {
+        let (rec, staged) = open_recording("vvl_check", &format!("check-{}", profile.name), path)?;
+        record_check(&rec, &result, profile.outline.vertices())
+            .map_err(|e| vvl::Error::Record { path: path.clone(), message: e.to_string() })?;
+        finish_recording(rec, staged)?;
+    }
+    if a.json {
+        print!("{json}");
+    } else {
+        print_summary(&report, matches!(profile.form, ProfileForm::Facets(_)));
+    }
+
+    let mut code = if report.valid { EXIT_OK } else { EXIT_FAILED };
+    if let Some(golden_path) = &a.expect {
+        if a.bless {
+            write_atomic(golden_path, json.as_bytes())?;
+            eprintln!("blessed {}", golden_path.display());
+        } else {
+            let text = std::fs::read_to_string(golden_path)
+                .map_err(|source| vvl::Error::Read { path: golden_path.clone(), source })?;
+            let expected: serde_json::Value = vvl::scene::json::parse(golden_path, &text)?;
+            let actual: serde_json::Value = serde_json::from_str(&json).context("re-reading the report")?;
+            let diffs = golden::compare(&expected, &actual);
+            if diffs.is_empty() {
+                eprintln!("golden {}: no differences", golden_path.display());
+            } else {
+                eprintln!("golden {}: {} difference(s)", golden_path.display(), diffs.len());
+                for d in &diffs {
+                    eprintln!("  {d}");
+                }
+                code = EXIT_FAILED;
+            }
+        }
+    }
+    Ok(code)
+}
+
+fn print_summary(r: &CheckReport, from_facets: bool) {
+    println!(
+        "profile {} ({} vertices{}, {})",
+        r.profile,
+        r.vertices,
+        if from_facets { " from facets" } else { "" },
+        r.orientation
+    );
+    println!(
+        "shift {}°, swing {}°…{}°, middle {}°, dead band ±{:.3}°, μ = {}",
+        r.shift_deg, r.swing_deg[0], r.swing_deg[1], r.middle_deg, r.dead_band_deg, r.friction
+    );
+    println!("locks:");
+    for l in &r.locks {
+        println!(
+            "  θ = {:9.4}°  retainer {:8.4} mm  margin {:7.4} mm  width {:7.4} mm  basin {:8.3}°…{:8.3}°{}{}",
+            l.theta_deg,
+            l.retainer_mm,
+            l.margin_mm,
+            l.facet_width_mm,
+            l.basin_deg[0],
+            l.basin_deg[1],
+            l.friction_hold_deg.map_or(String::new(), |h| format!("  friction hold {:.3}°…{:.3}°", h[0], h[1])),
+            l.target.map_or("  (unexpected)".to_string(), |t| format!("  ({t})"))
+        );
+    }
+    if r.locks.is_empty() {
+        println!("  none");
+    }
+    let unstable: Vec<String> = r.unstable_deg.iter().map(|u| format!("{u:.4}°")).collect();
+    println!("unstable points: {}", if unstable.is_empty() { "none".into() } else { unstable.join(", ") });
+    println!("checks:");
+    for c in &r.checks {
+        println!(
+            "  {:4}  {:28} {:>12}  (limit {})",
+            if c.ok { "ok" } else { "FAIL" },
+            c.name,
+            c.value.map_or("—".to_string(), |v| format!("{v:.6}")),
+            c.limit
+        );
+    }
+    println!("valid: {}", if r.valid { "yes" } else { "NO" });
+}

@@ -1,0 +1,62 @@
+//! The `vvl` command line: parse (clap) → validate into library types → run → exit code.
+//!
+//! Exit codes: 0 ok, 1 a check failed (invalid profile, golden mismatch), 2 bad input,
+//! 3 the run itself failed (e.g. an output could not be written).
+
+mod check;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Exit code: success.
+pub const EXIT_OK: u8 = 0;
+/// Exit code: a check failed.
+pub const EXIT_FAILED: u8 = 1;
+/// Exit code: bad input.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code: the run itself failed (an output could not be written).
+pub const EXIT_RUNTIME: u8 = 3;
+
+/// vvl — simulator for a 3-step variable valve lift mechanism (sprag cam + vane actuator).
+#[derive(Debug, Parser)]
+#[command(name = "vvl", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Check a sprag cam profile for self-lock at the three actuator angles (geometry only).
+    Check(check::CheckArgs),
+}
+
+/// Parses the command line, runs it and maps the outcome to an exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check(args) => check::run(args),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            let bad_input = e.downcast_ref::<vvl::Error>().is_some_and(vvl::Error::is_bad_input);
+            ExitCode::from(if bad_input { EXIT_BAD_INPUT } else { EXIT_RUNTIME })
+        }
+    }
+}
+
+/// A pair of numbers `A,B` on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair(pub f64, pub f64);
+
+impl std::str::FromStr for Pair {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (a, b) = s.split_once(',').ok_or_else(|| format!("`{s}`: expected two numbers `LO,HI`"))?;
+        let p = |x: &str| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number"));
+        Ok(Pair(p(a)?, p(b)?))
+    }
+}

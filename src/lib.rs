@@ -1,0 +1,20 @@
+//! # vvl — a simulator for a 3-step variable valve lift mechanism
+//!
+//! A camshaft drives an intermediate cam whose pivot is set by a sprag cam, turned by a
+//! hydraulic rotary vane actuator; the sprag cam self-locks on flat facets. The
+//! library is organised by parts:
+//!
+//! * [`geometry`] — convex outlines, the support function, the self-lock check;
+//! * [`hydraulics`] — the lumped actuator model;
+//! * [`scene`] — input files → checked domain types, errors with key paths;
+//! * [`record`] — JSON/CSV/Rerun outputs, atomic writes, golden comparison.
+//!
+//! Everything inside is SI; units appear in file keys and report keys.
+
+pub mod error;
+pub mod geometry;
+pub mod hydraulics;
+pub mod record;
+pub mod scene;
+
+pub use error::{Error, Result};
