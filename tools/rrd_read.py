@@ -18,7 +18,17 @@ import sys
 
 os.environ.setdefault("RERUN_ANALYTICS", "off")
 
+import pyarrow as pa  # noqa: E402
 from rerun.experimental import RrdReader  # noqa: E402
+
+
+def index_values(arr):
+    """Timeline column → numbers: durations in seconds, timestamps in ns, sequences as is."""
+    if pa.types.is_duration(arr.type):
+        return [None if v is None else v / 1e9 for v in arr.cast(pa.int64()).to_pylist()]
+    if pa.types.is_timestamp(arr.type):
+        return arr.cast(pa.int64()).to_pylist()
+    return arr.to_pylist()
 
 
 def main(argv):
@@ -37,7 +47,7 @@ def main(argv):
     entities = {}
     values = {}
     for chunk in reader.stream().to_chunks():
-        ep = str(chunk.entity_path)
+        ep = str(chunk.entity_path).lstrip("/")
         e = entities.setdefault(ep, {"rows": 0, "static_rows": 0, "timelines": [], "components": []})
         batch = chunk.to_record_batch()
         names = batch.schema.names
@@ -57,13 +67,11 @@ def main(argv):
                     e["components"].append(name)
         if ep in wanted and not chunk.is_static:
             v = values.setdefault(ep, {"time": {}, "columns": {}})
-            cols = batch.to_pydict()
             for name in names:
                 if name in e["timelines"]:
-                    vals = [x.total_seconds() if hasattr(x, "total_seconds") else x for x in cols[name]]
-                    v["time"].setdefault(name, []).extend(vals)
+                    v["time"].setdefault(name, []).extend(index_values(batch.column(name)))
                 elif name in e["components"]:
-                    v["columns"].setdefault(name, []).extend(cols[name])
+                    v["columns"].setdefault(name, []).extend(batch.column(name).to_pylist())
     for ep, v in values.items():
         tl = sorted(v["time"].keys())
         key = "step" if "step" in v["time"] else ("swing" if "swing" in v["time"] else (tl[0] if tl else None))

@@ -27,23 +27,23 @@ pub struct CheckArgs {
     #[arg(long, allow_negative_numbers = true)]
     middle_deg: Option<f64>,
     /// Required lock margin (mm).
-    #[arg(long, default_value_t = DEFAULT_MIN_MARGIN_M * 1e3)]
+    #[arg(long, default_value_t = DEFAULT_MIN_MARGIN_M * 1e3, allow_negative_numbers = true)]
     min_margin_mm: f64,
     /// Half-width of the port-C dead band (deg) [default: the reference actuator's, 2.728].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     dead_band_deg: Option<f64>,
     /// Static friction coefficient μ at the retainer face (0: no friction).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     friction: f64,
     /// Sampling step of the curve (deg); locks and basin edges are solved exactly.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     step_deg: f64,
     /// Tolerance on the lock angles (deg).
-    #[arg(long, default_value_t = DEFAULT_ANGLE_TOL_DEG)]
+    #[arg(long, default_value_t = DEFAULT_ANGLE_TOL_DEG, allow_negative_numbers = true)]
     angle_tol_deg: f64,
     /// Narrowest flush facet that counts as a lock (mm); narrower ones are taken as the
     /// discretised curvature of a flank.
-    #[arg(long, default_value_t = DEFAULT_MIN_FACET_WIDTH_M * 1e3)]
+    #[arg(long, default_value_t = DEFAULT_MIN_FACET_WIDTH_M * 1e3, allow_negative_numbers = true)]
     min_facet_mm: f64,
     /// Print the JSON report on stdout (instead of the summary).
     #[arg(long)]

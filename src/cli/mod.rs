@@ -4,6 +4,7 @@
 //! 3 the run itself failed (e.g. an output could not be written).
 
 mod check;
+mod expand;
 
 use std::process::ExitCode;
 
@@ -30,6 +31,8 @@ pub struct Cli {
 enum Command {
     /// Check a sprag cam profile for self-lock at the three actuator angles (geometry only).
     Check(check::CheckArgs),
+    /// Expand a profile (e.g. the facet form) into its validated outline, as JSON or CSV.
+    Expand(expand::ExpandArgs),
 }
 
 /// Parses the command line, runs it and maps the outcome to an exit code.
@@ -37,6 +40,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check(args) => check::run(args),
+        Command::Expand(args) => expand::run(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

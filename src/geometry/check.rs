@@ -361,7 +361,7 @@ pub fn check(name: &str, outline: &Outline, params: &CheckParams) -> Result<Chec
                     Contact::Vertex(_) => "vertex",
                     Contact::Facet(_) => "facet",
                 },
-                locked: s.locked(),
+                locked: s.locked(params.min_facet_width),
                 friction_locked: s.arm.abs() <= params.friction * s.h,
             }
         })

@@ -141,6 +141,20 @@ impl Outline {
         let area = signed_area(kept.iter().map(|k| k.1));
         let scale = kept.iter().map(|k| k.1.norm()).fold(0.0, f64::max);
         if area.abs() <= 1e-12 * scale * scale {
+            // Zero area: either all on one line, or lobes of opposite winding (a bow tie).
+            let pts: Vec<Vec2> = kept.iter().map(|k| k.1).collect();
+            if let Some((a, b)) = find_crossing(&pts) {
+                let n = pts.len();
+                let p = segment_intersection(pts[a], pts[(a + 1) % n], pts[b], pts[(b + 1) % n]);
+                return Err(OutlineError::SelfIntersecting {
+                    edge_a: kept[a].0,
+                    edge_a_next: kept[(a + 1) % n].0,
+                    edge_b: kept[b].0,
+                    edge_b_next: kept[(b + 1) % n].0,
+                    x_mm: p.x * 1e3,
+                    y_mm: p.y * 1e3,
+                });
+            }
             return Err(OutlineError::Degenerate { area_mm2: area * 1e6 });
         }
         let reversed = area < 0.0;

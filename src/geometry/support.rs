@@ -50,9 +50,11 @@ impl Support {
         }
     }
 
-    /// The paper's self-lock criterion: a flush facet with the foot strictly inside.
-    pub fn locked(&self) -> bool {
-        self.facet_span.is_some() && self.margin() > 0.0
+    /// The paper's self-lock criterion: a flush facet with the foot strictly inside,
+    /// at least `min_width` (m) wide (narrower flush facets are the discretised
+    /// curvature of a flank, see [`crate::geometry::analyse`]).
+    pub fn locked(&self, min_width: f64) -> bool {
+        self.facet_span.is_some_and(|(lo, hi)| hi - lo >= min_width) && self.margin() > 0.0
     }
 }
 

@@ -71,7 +71,7 @@ pub fn record_check(rec: &RecordingStream, result: &CheckResult, outline_vertice
         rec.log("contacts/retainer_sprag/points", &Points2D::new(patch.clone()))?;
         rec.log("self_lock/patch", &Points2D::new(patch))?;
         rec.log("self_lock/foot", &Points2D::new([mm(foot)]))?;
-        rec.log("self_lock/locked", &Scalars::single(if q.locked() { 1.0 } else { 0.0 }))?;
+        rec.log("self_lock/locked", &Scalars::single(if q.locked(params.min_facet_width) { 1.0 } else { 0.0 }))?;
         rec.log("self_lock/margin_mm", &Scalars::single(q.margin() * 1e3))?;
         rec.log("plots/retainer_mm", &Scalars::single(q.h * 1e3))?;
         rec.log("plots/arm_mm", &Scalars::single(q.arm * 1e3))?;

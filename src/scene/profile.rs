@@ -47,7 +47,7 @@ struct RawProfile {
     #[serde(default)]
     description: Option<String>,
     #[serde(default)]
-    outline_mm: Option<Vec<[f64; 2]>>,
+    outline_mm: Option<Vec<Vec<f64>>>,
     #[serde(default)]
     facets: Option<Vec<RawFacet>>,
     #[serde(default)]
@@ -97,6 +97,9 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
                 return Err(Error::input(file, "outline_mm", format!("{} points; at most {MAX_VERTICES}", points.len())));
             }
             for (i, p) in points.iter().enumerate() {
+                if p.len() != 2 {
+                    return Err(Error::input(file, format!("outline_mm[{i}]"), format!("expected a point [x, y], found {} numbers", p.len())));
+                }
                 for (k, v) in p.iter().enumerate() {
                     if !v.is_finite() {
                         return Err(Error::input(file, format!("outline_mm[{i}][{k}]"), "not a finite number"));

@@ -1,0 +1,9 @@
+//! The integration tests of vvl, one binary; each module names the behaviour it pins.
+
+mod bad_input;
+mod cli;
+mod closed_forms;
+mod common;
+mod golden;
+mod invariances;
+mod recording;
