@@ -51,12 +51,23 @@ pub enum Error {
 impl Error {
     /// Whether the error is the user's input (exit code 2) rather than the system's.
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, Error::Input { .. } | Error::Param(_) | Error::Read { .. })
+        matches!(
+            self,
+            Error::Input { .. } | Error::Param(_) | Error::Read { .. }
+        )
     }
 
     /// Builds an [`Error::Input`].
-    pub fn input(file: impl Into<PathBuf>, location: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Input { file: file.into(), location: location.into(), message: message.into() }
+    pub fn input(
+        file: impl Into<PathBuf>,
+        location: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Input {
+            file: file.into(),
+            location: location.into(),
+            message: message.into(),
+        }
     }
 }
 

@@ -5,7 +5,10 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use clap::Args;
 
-use vvl::geometry::{CheckParams, CheckReport, DEFAULT_ANGLE_TOL_DEG, DEFAULT_MIN_FACET_WIDTH_M, DEFAULT_MIN_MARGIN_M, check};
+use vvl::geometry::{
+    CheckParams, CheckReport, DEFAULT_ANGLE_TOL_DEG, DEFAULT_MIN_FACET_WIDTH_M,
+    DEFAULT_MIN_MARGIN_M, check,
+};
 use vvl::hydraulics::PortCGeometry;
 use vvl::record::{finish_recording, golden, open_recording, record_check, write_atomic};
 use vvl::scene::{ProfileForm, load_profile};
@@ -72,7 +75,9 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
         swing: (a.swing_deg.0.to_radians(), a.swing_deg.1.to_radians()),
         middle: a.middle_deg.map_or(port.center, f64::to_radians),
         min_margin: a.min_margin_mm * 1e-3,
-        dead_band: a.dead_band_deg.map_or(port.dead_band_half_width(), f64::to_radians),
+        dead_band: a
+            .dead_band_deg
+            .map_or(port.dead_band_half_width(), f64::to_radians),
         friction: a.friction,
         step: a.step_deg.to_radians(),
         angle_tol: a.angle_tol_deg.to_radians(),
@@ -92,8 +97,12 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
     }
     if let Some(path) = &a.rrd {
         let (rec, staged) = open_recording("vvl_check", &format!("check-{}", profile.name), path)?;
-        record_check(&rec, &result, profile.outline.vertices())
-            .map_err(|e| vvl::Error::Record { path: path.clone(), message: e.to_string() })?;
+        record_check(&rec, &result, profile.outline.vertices()).map_err(|e| {
+            vvl::Error::Record {
+                path: path.clone(),
+                message: e.to_string(),
+            }
+        })?;
         finish_recording(rec, staged)?;
     }
     if a.json {
@@ -108,15 +117,22 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
             write_atomic(golden_path, json.as_bytes())?;
             eprintln!("blessed {}", golden_path.display());
         } else {
-            let text = std::fs::read_to_string(golden_path)
-                .map_err(|source| vvl::Error::Read { path: golden_path.clone(), source })?;
+            let text = std::fs::read_to_string(golden_path).map_err(|source| vvl::Error::Read {
+                path: golden_path.clone(),
+                source,
+            })?;
             let expected: serde_json::Value = vvl::scene::json::parse(golden_path, &text)?;
-            let actual: serde_json::Value = serde_json::from_str(&json).context("re-reading the report")?;
+            let actual: serde_json::Value =
+                serde_json::from_str(&json).context("re-reading the report")?;
             let diffs = golden::compare(&expected, &actual);
             if diffs.is_empty() {
                 eprintln!("golden {}: no differences", golden_path.display());
             } else {
-                eprintln!("golden {}: {} difference(s)", golden_path.display(), diffs.len());
+                eprintln!(
+                    "golden {}: {} difference(s)",
+                    golden_path.display(),
+                    diffs.len()
+                );
                 for d in &diffs {
                     eprintln!("  {d}");
                 }
@@ -149,15 +165,26 @@ fn print_summary(r: &CheckReport, from_facets: bool) {
             l.facet_width_mm,
             l.basin_deg[0],
             l.basin_deg[1],
-            l.friction_hold_deg.map_or(String::new(), |h| format!("  friction hold {:.3}°…{:.3}°", h[0], h[1])),
-            l.target.map_or("  (unexpected)".to_string(), |t| format!("  ({t})"))
+            l.friction_hold_deg.map_or(String::new(), |h| format!(
+                "  friction hold {:.3}°…{:.3}°",
+                h[0], h[1]
+            )),
+            l.target
+                .map_or("  (unexpected)".to_string(), |t| format!("  ({t})"))
         );
     }
     if r.locks.is_empty() {
         println!("  none");
     }
     let unstable: Vec<String> = r.unstable_deg.iter().map(|u| format!("{u:.4}°")).collect();
-    println!("unstable points: {}", if unstable.is_empty() { "none".into() } else { unstable.join(", ") });
+    println!(
+        "unstable points: {}",
+        if unstable.is_empty() {
+            "none".into()
+        } else {
+            unstable.join(", ")
+        }
+    );
     println!("checks:");
     for c in &r.checks {
         println!(

@@ -23,8 +23,16 @@ pub struct ExpandArgs {
 
 pub fn run(a: ExpandArgs) -> anyhow::Result<u8> {
     let profile = load_profile(&a.profile)?;
-    let pts: Vec<[f64; 2]> = profile.outline.vertices().iter().map(|v| [v.x * 1e3, v.y * 1e3]).collect();
-    let csv = a.out.as_ref().is_some_and(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")));
+    let pts: Vec<[f64; 2]> = profile
+        .outline
+        .vertices()
+        .iter()
+        .map(|v| [v.x * 1e3, v.y * 1e3])
+        .collect();
+    let csv = a
+        .out
+        .as_ref()
+        .is_some_and(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")));
     let text = if csv {
         let mut s = String::from("x_mm,y_mm\n");
         for p in &pts {

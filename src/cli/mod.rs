@@ -46,8 +46,14 @@ pub fn main() -> ExitCode {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e:#}");
-            let bad_input = e.downcast_ref::<vvl::Error>().is_some_and(vvl::Error::is_bad_input);
-            ExitCode::from(if bad_input { EXIT_BAD_INPUT } else { EXIT_RUNTIME })
+            let bad_input = e
+                .downcast_ref::<vvl::Error>()
+                .is_some_and(vvl::Error::is_bad_input);
+            ExitCode::from(if bad_input {
+                EXIT_BAD_INPUT
+            } else {
+                EXIT_RUNTIME
+            })
         }
     }
 }
@@ -59,8 +65,14 @@ pub struct Pair(pub f64, pub f64);
 impl std::str::FromStr for Pair {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let (a, b) = s.split_once(',').ok_or_else(|| format!("`{s}`: expected two numbers `LO,HI`"))?;
-        let p = |x: &str| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number"));
+        let (a, b) = s
+            .split_once(',')
+            .ok_or_else(|| format!("`{s}`: expected two numbers `LO,HI`"))?;
+        let p = |x: &str| {
+            x.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{x}` is not a number"))
+        };
         Ok(Pair(p(a)?, p(b)?))
     }
 }

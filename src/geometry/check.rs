@@ -115,36 +115,74 @@ impl CheckParams {
                 return Err(ParamError::NonFinite { name });
             }
         }
-        let range = |name, value: f64, reason| Err(ParamError::Range { name, value, reason });
+        let range = |name, value: f64, reason| {
+            Err(ParamError::Range {
+                name,
+                value,
+                reason,
+            })
+        };
         if self.swing.1 <= self.swing.0 {
-            return range("--swing-deg", self.swing.1.to_degrees(), "(HI) must be greater than LO");
+            return range(
+                "--swing-deg",
+                self.swing.1.to_degrees(),
+                "(HI) must be greater than LO",
+            );
         }
         if self.swing.1 - self.swing.0 >= std::f64::consts::TAU {
-            return range("--swing-deg", (self.swing.1 - self.swing.0).to_degrees(), "(HI − LO) must be less than 360°");
+            return range(
+                "--swing-deg",
+                (self.swing.1 - self.swing.0).to_degrees(),
+                "(HI − LO) must be less than 360°",
+            );
         }
         if self.middle <= self.swing.0 || self.middle >= self.swing.1 {
-            return range("--middle-deg", self.middle.to_degrees(), "must lie strictly inside the swing range");
+            return range(
+                "--middle-deg",
+                self.middle.to_degrees(),
+                "must lie strictly inside the swing range",
+            );
         }
         if self.step <= 0.0 {
             return range("--step-deg", self.step.to_degrees(), "must be positive");
         }
         if (self.swing.1 - self.swing.0) / self.step > MAX_SAMPLES as f64 {
-            return range("--step-deg", self.step.to_degrees(), "gives more than 10 million samples");
+            return range(
+                "--step-deg",
+                self.step.to_degrees(),
+                "gives more than 10 million samples",
+            );
         }
         if self.min_margin < 0.0 {
-            return range("--min-margin-mm", self.min_margin * 1e3, "must not be negative");
+            return range(
+                "--min-margin-mm",
+                self.min_margin * 1e3,
+                "must not be negative",
+            );
         }
         if self.dead_band < 0.0 {
-            return range("--dead-band-deg", self.dead_band.to_degrees(), "must not be negative");
+            return range(
+                "--dead-band-deg",
+                self.dead_band.to_degrees(),
+                "must not be negative",
+            );
         }
         if self.min_facet_width < 0.0 {
-            return range("--min-facet-mm", self.min_facet_width * 1e3, "must not be negative");
+            return range(
+                "--min-facet-mm",
+                self.min_facet_width * 1e3,
+                "must not be negative",
+            );
         }
         if self.friction < 0.0 {
             return range("--friction", self.friction, "must not be negative");
         }
         if self.angle_tol <= 0.0 || self.angle_tol >= 0.25 * (self.swing.1 - self.swing.0) {
-            return range("--angle-tol-deg", self.angle_tol.to_degrees(), "must be positive and well below the swing");
+            return range(
+                "--angle-tol-deg",
+                self.angle_tol.to_degrees(),
+                "must be positive and well below the swing",
+            );
         }
         Ok(())
     }
@@ -275,11 +313,22 @@ pub fn sample_angles(params: &CheckParams) -> Vec<f64> {
 }
 
 /// Runs the check of `outline` with `params` (validated first).
-pub fn check(name: &str, outline: &Outline, params: &CheckParams) -> Result<CheckResult, ParamError> {
+pub fn check(
+    name: &str,
+    outline: &Outline,
+    params: &CheckParams,
+) -> Result<CheckResult, ParamError> {
     params.validate()?;
     let map = SupportMap::new(outline);
     let (lo, hi) = params.swing;
-    let analysis = analyse(&map, params.shift, lo - params.angle_tol, hi + params.angle_tol, params.friction, params.min_facet_width);
+    let analysis = analyse(
+        &map,
+        params.shift,
+        lo - params.angle_tol,
+        hi + params.angle_tol,
+        params.friction,
+        params.min_facet_width,
+    );
 
     // Match targets to the nearest lock within tolerance.
     let targets = [("min", lo), ("middle", params.middle), ("max", hi)];
@@ -296,7 +345,8 @@ pub fn check(name: &str, outline: &Outline, params: &CheckParams) -> Result<Chec
         .collect();
     let matched = |i: usize| {
         targets.iter().zip(&nearest).find_map(|(&(name, t), &n)| {
-            (n == Some(i) && (analysis.locks[i].theta - t).abs() <= params.angle_tol).then_some(name)
+            (n == Some(i) && (analysis.locks[i].theta - t).abs() <= params.angle_tol)
+                .then_some(name)
         })
     };
     let locks: Vec<LockReport> = analysis
@@ -317,26 +367,52 @@ pub fn check(name: &str, outline: &Outline, params: &CheckParams) -> Result<Chec
 
     let mut checks = Vec::new();
     let tol_deg = deg_param(params.angle_tol);
-    let offset_names = ["lock_at_min_offset_deg", "lock_at_middle_offset_deg", "lock_at_max_offset_deg"];
-    let margin_names = ["margin_at_min_mm", "margin_at_middle_mm", "margin_at_max_mm"];
+    let offset_names = [
+        "lock_at_min_offset_deg",
+        "lock_at_middle_offset_deg",
+        "lock_at_max_offset_deg",
+    ];
+    let margin_names = [
+        "margin_at_min_mm",
+        "margin_at_middle_mm",
+        "margin_at_max_mm",
+    ];
     let mut target_locks = Vec::new();
     for (k, (&(_, t), &n)) in targets.iter().zip(&nearest).enumerate() {
         let off = n.map(|i| deg((analysis.locks[i].theta - t).abs()));
         let ok = off.is_some_and(|o| o <= tol_deg);
-        checks.push(CheckItem { name: offset_names[k], ok, value: off, limit: tol_deg });
+        checks.push(CheckItem {
+            name: offset_names[k],
+            ok,
+            value: off,
+            limit: tol_deg,
+        });
         let lock = n.filter(|_| ok).map(|i| &analysis.locks[i]);
         target_locks.push(lock);
         let margin = lock.map(|l| l.margin() * 1e3);
         let min_mm = params.min_margin * 1e3;
-        checks.push(CheckItem { name: margin_names[k], ok: margin.is_some_and(|m| m >= min_mm), value: margin, limit: min_mm });
+        checks.push(CheckItem {
+            name: margin_names[k],
+            ok: margin.is_some_and(|m| m >= min_mm),
+            value: margin,
+            limit: min_mm,
+        });
     }
     let drop = match (target_locks[0], target_locks[1], target_locks[2]) {
         (Some(a), Some(b), Some(c)) => Some(((a.h - b.h).min(b.h - c.h)) * 1e3),
         _ => None,
     };
-    checks.push(CheckItem { name: "retainer_drop_min_mm", ok: drop.is_some_and(|d| d > 0.0), value: drop, limit: 0.0 });
+    checks.push(CheckItem {
+        name: "retainer_drop_min_mm",
+        ok: drop.is_some_and(|d| d > 0.0),
+        value: drop,
+        limit: 0.0,
+    });
     let clearance = target_locks[1].map(|l| {
-        let (dl, dh) = (params.middle - params.dead_band, params.middle + params.dead_band);
+        let (dl, dh) = (
+            params.middle - params.dead_band,
+            params.middle + params.dead_band,
+        );
         deg((dl - l.basin.0).min(l.basin.1 - dh))
     });
     checks.push(CheckItem {
@@ -346,7 +422,12 @@ pub fn check(name: &str, outline: &Outline, params: &CheckParams) -> Result<Chec
         limit: 0.0,
     });
     let others = locks.iter().filter(|l| l.target.is_none()).count() as f64;
-    checks.push(CheckItem { name: "other_locks_count", ok: others <= 0.0, value: Some(others), limit: 0.0 });
+    checks.push(CheckItem {
+        name: "other_locks_count",
+        ok: others <= 0.0,
+        value: Some(others),
+        limit: 0.0,
+    });
     let valid = checks.iter().all(|c| c.ok);
 
     let samples: Vec<Sample> = sample_angles(params)
@@ -378,12 +459,22 @@ pub fn check(name: &str, outline: &Outline, params: &CheckParams) -> Result<Chec
         angle_tol_deg: tol_deg,
         min_facet_width_mm: params.min_facet_width * 1e3,
         vertices: outline.vertices().len(),
-        orientation: if outline.was_reversed() { "cw-normalised" } else { "ccw" },
+        orientation: if outline.was_reversed() {
+            "cw-normalised"
+        } else {
+            "ccw"
+        },
         locks,
         unstable_deg: analysis.unstable.iter().map(|&u| deg(u)).collect(),
         checks,
         valid,
         samples: None,
     };
-    Ok(CheckResult { params: params.clone(), map, analysis, samples, report })
+    Ok(CheckResult {
+        params: params.clone(),
+        map,
+        analysis,
+        samples,
+        report,
+    })
 }

@@ -47,7 +47,9 @@ pub enum FacetError {
         count: usize,
     },
     /// Non-positive distance.
-    #[error("facets[{index}].distance_mm: {distance_mm} mm; the facet must lie at a positive distance from the axis")]
+    #[error(
+        "facets[{index}].distance_mm: {distance_mm} mm; the facet must lie at a positive distance from the axis"
+    )]
     Distance {
         /// Index.
         index: usize,
@@ -105,14 +107,23 @@ pub enum FacetError {
 /// Expands facets into outline points (CCW, metres).
 pub fn expand(facets: &[Facet], flank_segments: usize) -> Result<Vec<Vec2>, FacetError> {
     if facets.len() < 3 {
-        return Err(FacetError::TooFew { count: facets.len() });
+        return Err(FacetError::TooFew {
+            count: facets.len(),
+        });
     }
     for (i, f) in facets.iter().enumerate() {
         if f.distance <= 0.0 {
-            return Err(FacetError::Distance { index: i, distance_mm: f.distance * 1e3 });
+            return Err(FacetError::Distance {
+                index: i,
+                distance_mm: f.distance * 1e3,
+            });
         }
         if f.x_lo >= f.x_hi {
-            return Err(FacetError::Span { index: i, x_lo_mm: f.x_lo * 1e3, x_hi_mm: f.x_hi * 1e3 });
+            return Err(FacetError::Span {
+                index: i,
+                x_lo_mm: f.x_lo * 1e3,
+                x_hi_mm: f.x_hi * 1e3,
+            });
         }
     }
     let mut order: Vec<usize> = (0..facets.len()).collect();
@@ -131,7 +142,11 @@ pub fn expand(facets: &[Facet], flank_segments: usize) -> Result<Vec<Vec2>, Face
             return Err(FacetError::SameNormal { a: ia, b: ib });
         }
         if delta >= std::f64::consts::PI - 1e-9 {
-            return Err(FacetError::Gap { a: ia, b: ib, gap_deg: delta.to_degrees() });
+            return Err(FacetError::Gap {
+                a: ia,
+                b: ib,
+                gap_deg: delta.to_degrees(),
+            });
         }
         let (na, ta) = (unit(fa.normal), tangent(fa.normal));
         let (nb, tb) = (unit(fb.normal), tangent(fb.normal));
@@ -139,10 +154,22 @@ pub fn expand(facets: &[Facet], flank_segments: usize) -> Result<Vec<Vec2>, Face
         let corner = na * fa.distance + ta * u;
         let w = corner.dot(&tb);
         if fa.x_hi > u + 1e-12 {
-            return Err(FacetError::PastCorner { index: ia, key: "x_hi_mm", value_mm: fa.x_hi * 1e3, other: ib, corner_mm: u * 1e3 });
+            return Err(FacetError::PastCorner {
+                index: ia,
+                key: "x_hi_mm",
+                value_mm: fa.x_hi * 1e3,
+                other: ib,
+                corner_mm: u * 1e3,
+            });
         }
         if fb.x_lo < w - 1e-12 {
-            return Err(FacetError::PastCorner { index: ib, key: "x_lo_mm", value_mm: fb.x_lo * 1e3, other: ia, corner_mm: w * 1e3 });
+            return Err(FacetError::PastCorner {
+                index: ib,
+                key: "x_lo_mm",
+                value_mm: fb.x_lo * 1e3,
+                other: ia,
+                corner_mm: w * 1e3,
+            });
         }
         let start = na * fa.distance + ta * fa.x_lo;
         let end = na * fa.distance + ta * fa.x_hi;
@@ -151,7 +178,9 @@ pub fn expand(facets: &[Facet], flank_segments: usize) -> Result<Vec<Vec2>, Face
         points.push(end);
         for s in 1..flank_segments.max(1) {
             let s = s as f64 / flank_segments as f64;
-            points.push(end * (1.0 - s) * (1.0 - s) + corner * (2.0 * s * (1.0 - s)) + next * (s * s));
+            points.push(
+                end * (1.0 - s) * (1.0 - s) + corner * (2.0 * s * (1.0 - s)) + next * (s * s),
+            );
         }
     }
     Ok(points)
@@ -163,7 +192,12 @@ mod tests {
 
     #[test]
     fn square_from_four_facets_has_sharp_corners() {
-        let f = |deg: f64| Facet { normal: deg.to_radians(), distance: 1e-3, x_lo: -1e-3, x_hi: 1e-3 };
+        let f = |deg: f64| Facet {
+            normal: deg.to_radians(),
+            distance: 1e-3,
+            x_lo: -1e-3,
+            x_hi: 1e-3,
+        };
         let pts = expand(&[f(0.0), f(90.0), f(180.0), f(270.0)], 8).unwrap();
         let o = crate::geometry::Outline::new(&pts, true).unwrap();
         assert_eq!(o.corners().len(), 4);
@@ -172,14 +206,46 @@ mod tests {
 
     #[test]
     fn facet_past_its_corner_is_rejected() {
-        let f = |deg: f64, hi: f64| Facet { normal: deg.to_radians(), distance: 1e-3, x_lo: -1e-3, x_hi: hi };
-        let err = expand(&[f(0.0, 1.5e-3), f(90.0, 1e-3), f(180.0, 1e-3), f(270.0, 1e-3)], 8).unwrap_err();
-        assert!(matches!(err, FacetError::PastCorner { index: 0, key: "x_hi_mm", .. }), "{err}");
+        let f = |deg: f64, hi: f64| Facet {
+            normal: deg.to_radians(),
+            distance: 1e-3,
+            x_lo: -1e-3,
+            x_hi: hi,
+        };
+        let err = expand(
+            &[
+                f(0.0, 1.5e-3),
+                f(90.0, 1e-3),
+                f(180.0, 1e-3),
+                f(270.0, 1e-3),
+            ],
+            8,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                err,
+                FacetError::PastCorner {
+                    index: 0,
+                    key: "x_hi_mm",
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 
     #[test]
     fn gap_of_half_a_turn_is_rejected() {
-        let f = |deg: f64| Facet { normal: deg.to_radians(), distance: 1e-3, x_lo: -1e-4, x_hi: 1e-4 };
-        assert!(matches!(expand(&[f(0.0), f(90.0), f(180.0)], 8), Err(FacetError::Gap { .. })));
+        let f = |deg: f64| Facet {
+            normal: deg.to_radians(),
+            distance: 1e-3,
+            x_lo: -1e-4,
+            x_hi: 1e-4,
+        };
+        assert!(matches!(
+            expand(&[f(0.0), f(90.0), f(180.0)], 8),
+            Err(FacetError::Gap { .. })
+        ));
     }
 }

@@ -13,8 +13,9 @@ mod support;
 pub type Vec2 = nalgebra::Vector2<f64>;
 
 pub use check::{
-    CheckItem, CheckParams, CheckReport, CheckResult, DEFAULT_ANGLE_TOL_DEG, DEFAULT_MIN_FACET_WIDTH_M, DEFAULT_MIN_MARGIN_M, LockReport,
-    MAX_SAMPLES, ParamError, Sample, check, sample_angles,
+    CheckItem, CheckParams, CheckReport, CheckResult, DEFAULT_ANGLE_TOL_DEG,
+    DEFAULT_MIN_FACET_WIDTH_M, DEFAULT_MIN_MARGIN_M, LockReport, MAX_SAMPLES, ParamError, Sample,
+    check, sample_angles,
 };
 pub use facets::{DEFAULT_FLANK_SEGMENTS, Facet, FacetError, expand};
 pub use outline::{DUPLICATE_TOL_M, FLUSH_TOL_M, Outline, OutlineError, cross};

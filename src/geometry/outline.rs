@@ -120,13 +120,19 @@ impl Outline {
     /// Validates `points` (metres, either order) into a convex outline. With
     /// `require_axis_inside`, the origin must lie strictly inside.
     pub fn new(points: &[Vec2], require_axis_inside: bool) -> Result<Self, OutlineError> {
-        if let Some(index) = points.iter().position(|p| !p.x.is_finite() || !p.y.is_finite()) {
+        if let Some(index) = points
+            .iter()
+            .position(|p| !p.x.is_finite() || !p.y.is_finite())
+        {
             return Err(OutlineError::NonFinite { index });
         }
         // Drop consecutive duplicates (including last == first).
         let mut kept: Vec<(usize, Vec2)> = Vec::with_capacity(points.len());
         for (i, p) in points.iter().enumerate() {
-            if kept.last().is_some_and(|(_, q)| (p - q).norm() <= DUPLICATE_TOL_M) {
+            if kept
+                .last()
+                .is_some_and(|(_, q)| (p - q).norm() <= DUPLICATE_TOL_M)
+            {
                 continue;
             }
             kept.push((i, *p));
@@ -136,7 +142,9 @@ impl Outline {
         }
         let duplicates_dropped = points.len() - kept.len();
         if kept.len() < 3 {
-            return Err(OutlineError::TooFewPoints { distinct: kept.len() });
+            return Err(OutlineError::TooFewPoints {
+                distinct: kept.len(),
+            });
         }
         let area = signed_area(kept.iter().map(|k| k.1));
         let scale = kept.iter().map(|k| k.1.norm()).fold(0.0, f64::max);
@@ -155,7 +163,9 @@ impl Outline {
                     y_mm: p.y * 1e3,
                 });
             }
-            return Err(OutlineError::Degenerate { area_mm2: area * 1e6 });
+            return Err(OutlineError::Degenerate {
+                area_mm2: area * 1e6,
+            });
         }
         let reversed = area < 0.0;
         if reversed {
@@ -176,13 +186,22 @@ impl Outline {
             // neighbours by more than the flush tolerance (numerically straight runs
             // are fine).
             let chord = vertices[(i + 1) % n] - vertices[(i + n - 1) % n];
-            let off = if chord.norm() > 0.0 { cross(chord, vertices[i] - vertices[(i + n - 1) % n]) / chord.norm() } else { 0.0 };
+            let off = if chord.norm() > 0.0 {
+                cross(chord, vertices[i] - vertices[(i + n - 1) % n]) / chord.norm()
+            } else {
+                0.0
+            };
             if turn < 0.0 && off.abs() > DUPLICATE_TOL_M && worst.is_none_or(|(_, t)| turn < t) {
                 worst = Some((i, turn));
             }
         }
         if let Some((a, b)) = find_crossing(&vertices) {
-            let p = segment_intersection(vertices[a], vertices[(a + 1) % n], vertices[b], vertices[(b + 1) % n]);
+            let p = segment_intersection(
+                vertices[a],
+                vertices[(a + 1) % n],
+                vertices[b],
+                vertices[(b + 1) % n],
+            );
             return Err(OutlineError::SelfIntersecting {
                 edge_a: source_index[a],
                 edge_a_next: source_index[(a + 1) % n],
@@ -210,12 +229,21 @@ impl Outline {
                 let normal = Vec2::new(e.y, -e.x) / e.norm();
                 let d = normal.dot(&vertices[i]);
                 if d <= 0.0 {
-                    return Err(OutlineError::AxisOutside { index: source_index[i], distance_mm: d * 1e3 });
+                    return Err(OutlineError::AxisOutside {
+                        index: source_index[i],
+                        distance_mm: d * 1e3,
+                    });
                 }
             }
         }
         let corners = merge_straight_runs(&vertices);
-        Ok(Self { vertices, source_index, reversed, duplicates_dropped, corners })
+        Ok(Self {
+            vertices,
+            source_index,
+            reversed,
+            duplicates_dropped,
+            corners,
+        })
     }
 
     /// Distinct vertices in CCW order (metres).
@@ -280,7 +308,9 @@ fn merge_straight_runs(v: &[Vec2]) -> Vec<Vec2> {
         let e1 = v[(i + 1) % n] - v[i];
         cross(e0, e1).atan2(e0.dot(&e1))
     };
-    let start = (0..n).max_by(|&a, &b| turn_at(a).total_cmp(&turn_at(b))).unwrap_or(0);
+    let start = (0..n)
+        .max_by(|&a, &b| turn_at(a).total_cmp(&turn_at(b)))
+        .unwrap_or(0);
     let at = |j: usize| v[(start + j) % n];
     // Are all points strictly between offsets a and e on the line at(a)→at(e)?
     let straight = |a: usize, e: usize| {
@@ -339,7 +369,9 @@ fn segments_cross(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> bool {
     let d2 = cross(p2 - p1, q2 - p1);
     let d3 = cross(q2 - q1, p1 - q1);
     let d4 = cross(q2 - q1, p2 - q1);
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
         return true;
     }
     // Touching (collinear overlap or a vertex on another edge) also breaks simplicity.
@@ -369,7 +401,10 @@ mod tests {
     use super::*;
 
     fn mm(points: &[(f64, f64)]) -> Vec<Vec2> {
-        points.iter().map(|&(x, y)| Vec2::new(x * 1e-3, y * 1e-3)).collect()
+        points
+            .iter()
+            .map(|&(x, y)| Vec2::new(x * 1e-3, y * 1e-3))
+            .collect()
     }
 
     #[test]
@@ -387,7 +422,14 @@ mod tests {
 
     #[test]
     fn duplicates_and_closing_point_are_dropped() {
-        let pts = mm(&[(-1.0, -1.0), (-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0)]);
+        let pts = mm(&[
+            (-1.0, -1.0),
+            (-1.0, -1.0),
+            (1.0, -1.0),
+            (1.0, 1.0),
+            (-1.0, 1.0),
+            (-1.0, -1.0),
+        ]);
         let o = Outline::new(&pts, true).unwrap();
         assert_eq!(o.vertices().len(), 4);
         assert_eq!(o.duplicates_dropped(), 2);
@@ -395,7 +437,15 @@ mod tests {
 
     #[test]
     fn straight_runs_merge_into_corners() {
-        let pts = mm(&[(-1.0, -1.0), (0.0, -1.0), (1.0, -1.0), (1.0, 0.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, 0.0)]);
+        let pts = mm(&[
+            (-1.0, -1.0),
+            (0.0, -1.0),
+            (1.0, -1.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (-1.0, 1.0),
+            (-1.0, 0.0),
+        ]);
         let o = Outline::new(&pts, true).unwrap();
         assert_eq!(o.vertices().len(), 7);
         assert_eq!(o.corners().len(), 4);
@@ -404,7 +454,10 @@ mod tests {
     #[test]
     fn bow_tie_is_self_intersecting() {
         let pts = mm(&[(-1.0, -1.0), (1.0, 1.0), (1.0, -1.0), (-1.0, 1.0)]);
-        assert!(matches!(Outline::new(&pts, false), Err(OutlineError::SelfIntersecting { .. })));
+        assert!(matches!(
+            Outline::new(&pts, false),
+            Err(OutlineError::SelfIntersecting { .. })
+        ));
     }
 
     #[test]
@@ -415,14 +468,25 @@ mod tests {
                 Vec2::new(a.cos(), a.sin()) * 1e-2
             })
             .collect();
-        assert!(matches!(Outline::new(&pts, false), Err(OutlineError::SelfIntersecting { .. })));
+        assert!(matches!(
+            Outline::new(&pts, false),
+            Err(OutlineError::SelfIntersecting { .. })
+        ));
     }
 
     #[test]
     fn reflex_vertex_is_named() {
-        let pts = mm(&[(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (0.0, 0.5), (-2.0, 2.0)]);
+        let pts = mm(&[
+            (-2.0, -2.0),
+            (2.0, -2.0),
+            (2.0, 2.0),
+            (0.0, 0.5),
+            (-2.0, 2.0),
+        ]);
         match Outline::new(&pts, true) {
-            Err(OutlineError::NonConvex { index, turn_deg, .. }) => {
+            Err(OutlineError::NonConvex {
+                index, turn_deg, ..
+            }) => {
                 assert_eq!(index, 3);
                 assert!(turn_deg > 0.0);
             }
@@ -433,13 +497,22 @@ mod tests {
     #[test]
     fn axis_outside_is_rejected() {
         let pts = mm(&[(1.0, 1.0), (3.0, 1.0), (3.0, 3.0), (1.0, 3.0)]);
-        assert!(matches!(Outline::new(&pts, true), Err(OutlineError::AxisOutside { .. })));
+        assert!(matches!(
+            Outline::new(&pts, true),
+            Err(OutlineError::AxisOutside { .. })
+        ));
         assert!(Outline::new(&pts, false).is_ok());
     }
 
     #[test]
     fn too_few_and_collinear() {
-        assert!(matches!(Outline::new(&mm(&[(0.0, 0.0), (1.0, 0.0), (1.0, 0.0)]), false), Err(OutlineError::TooFewPoints { distinct: 2 })));
-        assert!(matches!(Outline::new(&mm(&[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]), false), Err(OutlineError::Degenerate { .. })));
+        assert!(matches!(
+            Outline::new(&mm(&[(0.0, 0.0), (1.0, 0.0), (1.0, 0.0)]), false),
+            Err(OutlineError::TooFewPoints { distinct: 2 })
+        ));
+        assert!(matches!(
+            Outline::new(&mm(&[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]), false),
+            Err(OutlineError::Degenerate { .. })
+        ));
     }
 }

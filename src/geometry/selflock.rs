@@ -133,7 +133,13 @@ pub fn walk(map: &SupportMap, shift: f64, theta_a: f64, theta_b: f64) -> Vec<Pie
         let phi0 = map.corner_angle(j);
         let phi = phi0 + TAU * ((alpha_mid - phi0) / TAU).round();
         debug_assert!(shift - (hi + off) <= cur + 1e-9);
-        pieces.push(Piece::Corner { corner: j, theta_from: cur, theta_to: theta_to.min(theta_b), phi, r: c.norm() });
+        pieces.push(Piece::Corner {
+            corner: j,
+            theta_from: cur,
+            theta_to: theta_to.min(theta_b),
+            phi,
+            r: c.norm(),
+        });
         if theta_to > theta_b {
             break;
         }
@@ -141,7 +147,13 @@ pub fn walk(map: &SupportMap, shift: f64, theta_a: f64, theta_b: f64) -> Vec<Pie
         let alpha = lo + off;
         let (a, b) = (map.corners()[e], map.corners()[j]);
         let t = tangent(alpha);
-        pieces.push(Piece::Facet { edge: e, theta: theta_to, h: a.dot(&unit(alpha)), x_lo: a.dot(&t), x_hi: b.dot(&t) });
+        pieces.push(Piece::Facet {
+            edge: e,
+            theta: theta_to,
+            h: a.dot(&unit(alpha)),
+            x_lo: a.dot(&t),
+            x_hi: b.dot(&t),
+        });
         if j == 0 {
             j = n - 1;
             off -= TAU;
@@ -155,7 +167,12 @@ pub fn walk(map: &SupportMap, shift: f64, theta_a: f64, theta_b: f64) -> Vec<Pie
 
 fn unstable_in(piece: &Piece, shift: f64) -> Option<f64> {
     match *piece {
-        Piece::Corner { theta_from, theta_to, phi, .. } => {
+        Piece::Corner {
+            theta_from,
+            theta_to,
+            phi,
+            ..
+        } => {
             let th = shift - phi;
             (th > theta_from && th < theta_to).then_some(th)
         }
@@ -178,7 +195,14 @@ fn facet_width(piece: &Piece) -> f64 {
 /// Finds every lock, unstable point and basin over `[theta_a, theta_b]`, with the
 /// friction-extended hold ranges when `mu > 0`. Flush facets narrower than `min_width`
 /// (m) count as discretised curvature, not as locks (see the module docs).
-pub fn analyse(map: &SupportMap, shift: f64, theta_a: f64, theta_b: f64, mu: f64, min_width: f64) -> Analysis {
+pub fn analyse(
+    map: &SupportMap,
+    shift: f64,
+    theta_a: f64,
+    theta_b: f64,
+    mu: f64,
+    min_width: f64,
+) -> Analysis {
     let pieces = walk(map, shift, theta_a, theta_b);
     // Sign changes of x in order: (piece index, θ, is_lock); narrow facets with the
     // foot inside replace the unstable points on either side of them.
@@ -205,7 +229,8 @@ pub fn analyse(map: &SupportMap, shift: f64, theta_a: f64, theta_b: f64, mu: f64
             }
         }
     }
-    let unstable_at: Vec<(usize, f64)> = events.iter().filter(|e| !e.2).map(|e| (e.0, e.1)).collect();
+    let unstable_at: Vec<(usize, f64)> =
+        events.iter().filter(|e| !e.2).map(|e| (e.0, e.1)).collect();
     let lambda = mu.max(0.0).atan();
     let is_lock = |k: usize| events.iter().any(|e| e.2 && e.0 == k);
     let mut locks = Vec::new();
@@ -213,22 +238,60 @@ pub fn analyse(map: &SupportMap, shift: f64, theta_a: f64, theta_b: f64, mu: f64
         if !lock {
             continue;
         }
-        let Piece::Facet { edge, theta, h, x_lo, x_hi } = pieces[i] else { continue };
+        let Piece::Facet {
+            edge,
+            theta,
+            h,
+            x_lo,
+            x_hi,
+        } = pieces[i]
+        else {
+            continue;
+        };
         let below = unstable_at.iter().rev().find(|(k, _)| *k < i).copied();
         let above = unstable_at.iter().find(|(k, _)| *k > i).copied();
-        let basin = (below.map_or(theta_a, |u| u.1), above.map_or(theta_b, |u| u.1));
+        let basin = (
+            below.map_or(theta_a, |u| u.1),
+            above.map_or(theta_b, |u| u.1),
+        );
         let basin_bounds = (
-            if below.is_some() { Bound::Unstable } else { Bound::RangeEnd },
-            if above.is_some() { Bound::Unstable } else { Bound::RangeEnd },
+            if below.is_some() {
+                Bound::Unstable
+            } else {
+                Bound::RangeEnd
+            },
+            if above.is_some() {
+                Bound::Unstable
+            } else {
+                Bound::RangeEnd
+            },
         );
         let friction_hold = (mu > 0.0).then(|| {
-            let lo = below.map_or(theta_a, |(k, t)| extend(&pieces, &is_lock, k, t, shift, lambda, -1, theta_a));
-            let hi = above.map_or(theta_b, |(k, t)| extend(&pieces, &is_lock, k, t, shift, lambda, 1, theta_b));
+            let lo = below.map_or(theta_a, |(k, t)| {
+                extend(&pieces, &is_lock, k, t, shift, lambda, -1, theta_a)
+            });
+            let hi = above.map_or(theta_b, |(k, t)| {
+                extend(&pieces, &is_lock, k, t, shift, lambda, 1, theta_b)
+            });
             (lo, hi)
         });
-        locks.push(Lock { theta, edge, h, x_lo, x_hi, basin, basin_bounds, friction_hold });
+        locks.push(Lock {
+            theta,
+            edge,
+            h,
+            x_lo,
+            x_hi,
+            basin,
+            basin_bounds,
+            friction_hold,
+        });
     }
-    Analysis { range: (theta_a, theta_b), locks, unstable: unstable_at.iter().map(|u| u.1).collect(), pieces }
+    Analysis {
+        range: (theta_a, theta_b),
+        locks,
+        unstable: unstable_at.iter().map(|u| u.1).collect(),
+        pieces,
+    }
 }
 
 /// From an unstable point at `theta` in piece `start`, walks in direction `dir` (+1 up,
@@ -248,13 +311,26 @@ fn extend(
     let mut pos = theta;
     while k >= 0 && (k as usize) < pieces.len() {
         match pieces[k as usize] {
-            Piece::Corner { theta_from, theta_to, phi, .. } => {
-                let s = if dir > 0 { pos.max(theta_from) } else { pos.min(theta_to) };
+            Piece::Corner {
+                theta_from,
+                theta_to,
+                phi,
+                ..
+            } => {
+                let s = if dir > 0 {
+                    pos.max(theta_from)
+                } else {
+                    pos.min(theta_to)
+                };
                 if (phi - (shift - s)).abs() > lambda {
                     return s;
                 }
                 // |φ − α| = λ on the far side: α = φ ∓ λ.
-                let end = if dir > 0 { shift - phi + lambda } else { shift - phi - lambda };
+                let end = if dir > 0 {
+                    shift - phi + lambda
+                } else {
+                    shift - phi - lambda
+                };
                 if (dir > 0 && end < theta_to) || (dir < 0 && end > theta_from) {
                     return end;
                 }

@@ -14,8 +14,8 @@
 
 use std::f64::consts::TAU;
 
-use super::outline::{FLUSH_TOL_M, Outline};
 use super::Vec2;
+use super::outline::{FLUSH_TOL_M, Outline};
 
 /// What touches the face at one direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,7 +101,12 @@ impl SupportMap {
             len.push(e.norm());
         }
         let phi = corners.iter().map(|c| c.y.atan2(c.x)).collect();
-        Self { corners, beta, len, phi }
+        Self {
+            corners,
+            beta,
+            len,
+            phi,
+        }
     }
 
     /// Corners (CCW, m).
@@ -133,7 +138,11 @@ impl SupportMap {
     /// `β_0 ≤ upper ≤ β_0 + 2π`.
     pub fn cone(&self, j: usize) -> (f64, f64) {
         let n = self.len();
-        if j == 0 { (self.beta[n - 1] - TAU, self.beta[0]) } else { (self.beta[j - 1], self.beta[j]) }
+        if j == 0 {
+            (self.beta[n - 1] - TAU, self.beta[0])
+        } else {
+            (self.beta[j - 1], self.beta[j])
+        }
     }
 
     /// Corner whose normal cone holds `alpha`, and the multiple of 2π that maps the cone
@@ -148,7 +157,11 @@ impl SupportMap {
             offset += TAU;
         }
         let i = self.beta.partition_point(|&b| b <= aw);
-        if i >= self.len() { (0, offset + TAU) } else { (i, offset) }
+        if i >= self.len() {
+            (0, offset + TAU)
+        } else {
+            (i, offset)
+        }
     }
 
     /// Support query for the face normal at angle `alpha` (cam frame).
@@ -179,11 +192,21 @@ impl SupportMap {
                 } else {
                     0.0
                 };
-                Support { h: a.dot(&dir).max(b.dot(&dir)), contact: Contact::Facet(e), arm, facet_span: Some((x_lo, x_hi)) }
+                Support {
+                    h: a.dot(&dir).max(b.dot(&dir)),
+                    contact: Contact::Facet(e),
+                    arm,
+                    facet_span: Some((x_lo, x_hi)),
+                }
             }
             None => {
                 let c = self.corners[j];
-                Support { h: c.dot(&dir), contact: Contact::Vertex(j), arm: c.dot(&t), facet_span: None }
+                Support {
+                    h: c.dot(&dir),
+                    contact: Contact::Vertex(j),
+                    arm: c.dot(&t),
+                    facet_span: None,
+                }
             }
         }
     }
@@ -191,6 +214,9 @@ impl SupportMap {
     /// Brute-force support value (O(N)), for tests.
     pub fn brute_h(&self, alpha: f64) -> f64 {
         let d = unit(alpha);
-        self.corners.iter().map(|c| c.dot(&d)).fold(f64::NEG_INFINITY, f64::max)
+        self.corners
+            .iter()
+            .map(|c| c.dot(&d))
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 }

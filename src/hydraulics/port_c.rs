@@ -27,7 +27,12 @@ impl PortCGeometry {
     /// vane width 3.0 mm. Assumptions: the paper gives neither; a 2 mm drilling in the
     /// lid and a 3 mm vane are the smallest that fit the 7 mm vane height comfortably.
     pub fn reference() -> Self {
-        Self { center: 52.5f64.to_radians(), radius: 10.5e-3, port_diameter: 2.0e-3, vane_width: 3.0e-3 }
+        Self {
+            center: 52.5f64.to_radians(),
+            radius: 10.5e-3,
+            port_diameter: 2.0e-3,
+            vane_width: 3.0e-3,
+        }
     }
 
     /// Dead band half-width `(w − d)/(2 r_c)` (rad).
@@ -37,9 +42,17 @@ impl PortCGeometry {
 
     /// Open area (m²) towards b2 (θ below the dead band) and a2 (above it) at swing θ.
     pub fn open_area(&self, theta: f64) -> (f64, f64) {
-        let past = (theta - self.center).abs() * self.radius - 0.5 * (self.vane_width - self.port_diameter);
-        let a = segment_area(0.5 * self.port_diameter, past.clamp(0.0, self.port_diameter));
-        if theta < self.center { (a, 0.0) } else { (0.0, a) }
+        let past = (theta - self.center).abs() * self.radius
+            - 0.5 * (self.vane_width - self.port_diameter);
+        let a = segment_area(
+            0.5 * self.port_diameter,
+            past.clamp(0.0, self.port_diameter),
+        );
+        if theta < self.center {
+            (a, 0.0)
+        } else {
+            (0.0, a)
+        }
     }
 }
 
@@ -60,7 +73,10 @@ mod tests {
         let db = p.dead_band_half_width().to_degrees();
         assert!((db - (0.5e-3 / 10.5e-3f64).to_degrees()).abs() < 1e-12);
         assert_eq!(p.open_area(p.center), (0.0, 0.0));
-        assert_eq!(p.open_area(p.center + 0.99 * p.dead_band_half_width()), (0.0, 0.0));
+        assert_eq!(
+            p.open_area(p.center + 0.99 * p.dead_band_half_width()),
+            (0.0, 0.0)
+        );
     }
 
     #[test]

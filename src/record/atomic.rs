@@ -8,13 +8,22 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 
 fn dir_of(path: &Path) -> &Path {
-    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
 }
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let err = |e: &dyn std::fmt::Display| Error::Write { path: path.to_path_buf(), message: e.to_string() };
-    let mut tmp = tempfile::Builder::new().prefix(".vvl-").suffix(".partial").tempfile_in(dir_of(path)).map_err(|e| err(&e))?;
+    let err = |e: &dyn std::fmt::Display| Error::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".vvl-")
+        .suffix(".partial")
+        .tempfile_in(dir_of(path))
+        .map_err(|e| err(&e))?;
     tmp.write_all(bytes).map_err(|e| err(&e))?;
     tmp.as_file().sync_all().map_err(|e| err(&e))?;
     tmp.persist(path).map_err(|e| err(&e.error))?;
@@ -35,9 +44,15 @@ impl Staged {
             .prefix(".vvl-")
             .suffix(".partial")
             .tempfile_in(dir_of(target))
-            .map_err(|e| Error::Write { path: target.to_path_buf(), message: e.to_string() })?
+            .map_err(|e| Error::Write {
+                path: target.to_path_buf(),
+                message: e.to_string(),
+            })?
             .into_temp_path();
-        Ok(Self { target: target.to_path_buf(), temp })
+        Ok(Self {
+            target: target.to_path_buf(),
+            temp,
+        })
     }
 
     /// Where to write meanwhile.
@@ -53,6 +68,9 @@ impl Staged {
     /// Renames the temporary file onto the target.
     pub fn commit(self) -> Result<()> {
         let target = self.target;
-        self.temp.persist(&target).map_err(|e| Error::Write { path: target.clone(), message: e.error.to_string() })
+        self.temp.persist(&target).map_err(|e| Error::Write {
+            path: target.clone(),
+            message: e.error.to_string(),
+        })
     }
 }

@@ -18,7 +18,10 @@
 //!
 //! The `swing` timeline is a sequence counting millidegrees of swing (θ·1000, rounded).
 
-use rerun::{Angle, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, Scalars, TextLog, Transform3D};
+use rerun::{
+    Angle, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, Scalars, TextLog,
+    Transform3D,
+};
 
 use crate::geometry::{CheckResult, Contact, Vec2, sample_angles, unit};
 
@@ -43,7 +46,11 @@ fn rotate(p: Vec2, a: f64) -> Vec2 {
 }
 
 /// Logs the check result to `rec`.
-pub fn record_check(rec: &RecordingStream, result: &CheckResult, outline_vertices: &[Vec2]) -> Result<(), rerun::RecordingStreamError> {
+pub fn record_check(
+    rec: &RecordingStream,
+    result: &CheckResult,
+    outline_vertices: &[Vec2],
+) -> Result<(), rerun::RecordingStreamError> {
     let params = &result.params;
     let mut strip: Vec<[f32; 2]> = outline_vertices.iter().map(|&v| mm(v)).collect();
     if let Some(&first) = strip.first() {
@@ -58,20 +65,42 @@ pub fn record_check(rec: &RecordingStream, result: &CheckResult, outline_vertice
     for theta in sample_angles(params) {
         rec.set_time_sequence(SWING_TIMELINE, swing_tick(theta));
         let q = result.map.query(params.shift - theta);
-        rec.log("mechanism/sprag_cam", &Transform3D::from_rotation(RotationAxisAngle::new([0.0, 0.0, 1.0], Angle::from_radians(theta as f32))))?;
+        rec.log(
+            "mechanism/sprag_cam",
+            &Transform3D::from_rotation(RotationAxisAngle::new(
+                [0.0, 0.0, 1.0],
+                Angle::from_radians(theta as f32),
+            )),
+        )?;
         let foot = s * q.h;
         let half = FACE_HALF_LENGTH_MM * 1e-3;
-        rec.log("mechanism/retainer/face", &LineStrips2D::new([[mm(foot - t * half), mm(foot + t * half)]]))?;
+        rec.log(
+            "mechanism/retainer/face",
+            &LineStrips2D::new([[mm(foot - t * half), mm(foot + t * half)]]),
+        )?;
         let patch: Vec<[f32; 2]> = match q.contact {
             Contact::Vertex(i) => vec![mm(rotate(corners[i], theta))],
             Contact::Facet(e) => {
-                vec![mm(rotate(corners[e], theta)), mm(rotate(corners[(e + 1) % corners.len()], theta))]
+                vec![
+                    mm(rotate(corners[e], theta)),
+                    mm(rotate(corners[(e + 1) % corners.len()], theta)),
+                ]
             }
         };
-        rec.log("contacts/retainer_sprag/points", &Points2D::new(patch.clone()))?;
+        rec.log(
+            "contacts/retainer_sprag/points",
+            &Points2D::new(patch.clone()),
+        )?;
         rec.log("self_lock/patch", &Points2D::new(patch))?;
         rec.log("self_lock/foot", &Points2D::new([mm(foot)]))?;
-        rec.log("self_lock/locked", &Scalars::single(if q.locked(params.min_facet_width) { 1.0 } else { 0.0 }))?;
+        rec.log(
+            "self_lock/locked",
+            &Scalars::single(if q.locked(params.min_facet_width) {
+                1.0
+            } else {
+                0.0
+            }),
+        )?;
         rec.log("self_lock/margin_mm", &Scalars::single(q.margin() * 1e3))?;
         rec.log("plots/retainer_mm", &Scalars::single(q.h * 1e3))?;
         rec.log("plots/arm_mm", &Scalars::single(q.arm * 1e3))?;
@@ -92,7 +121,10 @@ pub fn record_check(rec: &RecordingStream, result: &CheckResult, outline_vertice
     }
     for &u in &result.analysis.unstable {
         rec.set_time_sequence(SWING_TIMELINE, swing_tick(u));
-        rec.log("events", &TextLog::new(format!("unstable point at {:.4}°", u.to_degrees())))?;
+        rec.log(
+            "events",
+            &TextLog::new(format!("unstable point at {:.4}°", u.to_degrees())),
+        )?;
     }
     Ok(())
 }

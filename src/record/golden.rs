@@ -29,7 +29,11 @@ pub struct Difference {
 
 impl std::fmt::Display for Difference {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}: expected {}, got {}", self.path, self.expected, self.actual)
+        write!(
+            f,
+            "{}: expected {}, got {}",
+            self.path, self.expected, self.actual
+        )
     }
 }
 
@@ -56,7 +60,15 @@ fn show(v: Option<&Value>) -> String {
 
 fn walk(e: &Value, a: &Value, path: &str, tol: Option<f64>, out: &mut Vec<Difference>) {
     let diff = |out: &mut Vec<Difference>| {
-        out.push(Difference { path: if path.is_empty() { "(root)".into() } else { path.into() }, expected: show(Some(e)), actual: show(Some(a)) })
+        out.push(Difference {
+            path: if path.is_empty() {
+                "(root)".into()
+            } else {
+                path.into()
+            },
+            expected: show(Some(e)),
+            actual: show(Some(a)),
+        })
     };
     match (e, a) {
         (Value::Object(me), Value::Object(ma)) => {
@@ -65,13 +77,27 @@ fn walk(e: &Value, a: &Value, path: &str, tol: Option<f64>, out: &mut Vec<Differ
             keys.sort();
             keys.dedup();
             for k in keys {
-                let p = if path.is_empty() { k.clone() } else { format!("{path}.{k}") };
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
                 match (me.get(k), ma.get(k)) {
                     (Some(x), Some(y)) => {
-                        let t = tol_for(k).or(if k == "value" || k == "limit" { unit_of_name } else { None }).or(tol);
+                        let t = tol_for(k)
+                            .or(if k == "value" || k == "limit" {
+                                unit_of_name
+                            } else {
+                                None
+                            })
+                            .or(tol);
                         walk(x, y, &p, t, out)
                     }
-                    (x, y) => out.push(Difference { path: p, expected: show(x), actual: show(y) }),
+                    (x, y) => out.push(Difference {
+                        path: p,
+                        expected: show(x),
+                        actual: show(y),
+                    }),
                 }
             }
         }
@@ -88,7 +114,10 @@ fn walk(e: &Value, a: &Value, path: &str, tol: Option<f64>, out: &mut Vec<Differ
             }
         }
         (Value::Number(ne), Value::Number(na)) => {
-            let (x, y) = (ne.as_f64().unwrap_or(f64::NAN), na.as_f64().unwrap_or(f64::NAN));
+            let (x, y) = (
+                ne.as_f64().unwrap_or(f64::NAN),
+                na.as_f64().unwrap_or(f64::NAN),
+            );
             let ok = match tol {
                 Some(t) => (x - y).abs() <= t,
                 None => (x - y).abs() <= OTHER_REL_TOL * x.abs().max(y.abs()).max(1e-300) || x == y,

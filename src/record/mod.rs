@@ -15,18 +15,28 @@ use crate::error::{Error, Result};
 
 /// Opens a Rerun recording that writes to a staged file beside `target`; call
 /// [`finish_recording`] to flush it and move it into place.
-pub fn open_recording(app_id: &'static str, recording_id: &str, target: &Path) -> Result<(rerun::RecordingStream, Staged)> {
+pub fn open_recording(
+    app_id: &'static str,
+    recording_id: &str,
+    target: &Path,
+) -> Result<(rerun::RecordingStream, Staged)> {
     let staged = Staged::new(target)?;
     let rec = rerun::RecordingStreamBuilder::new(app_id)
         .recording_id(recording_id.to_string())
         .save(staged.path())
-        .map_err(|e| Error::Record { path: target.to_path_buf(), message: e.to_string() })?;
+        .map_err(|e| Error::Record {
+            path: target.to_path_buf(),
+            message: e.to_string(),
+        })?;
     Ok((rec, staged))
 }
 
 /// Flushes and closes `rec`, then renames the staged file onto its target.
 pub fn finish_recording(rec: rerun::RecordingStream, staged: Staged) -> Result<()> {
-    rec.flush_blocking().map_err(|e| Error::Record { path: staged.target().to_path_buf(), message: e.to_string() })?;
+    rec.flush_blocking().map_err(|e| Error::Record {
+        path: staged.target().to_path_buf(),
+        message: e.to_string(),
+    })?;
     drop(rec);
     staged.commit()
 }

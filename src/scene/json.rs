@@ -14,7 +14,13 @@ use crate::error::{Error, Result};
 pub fn parse<T: DeserializeOwned>(file: &Path, text: &str) -> Result<T> {
     let mut de = serde_json::Deserializer::from_str(text);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| convert(file, e))?;
-    de.end().map_err(|e| Error::input(file, format!("line {} column {}", e.line(), e.column()), strip_position(&e)))?;
+    de.end().map_err(|e| {
+        Error::input(
+            file,
+            format!("line {} column {}", e.line(), e.column()),
+            strip_position(&e),
+        )
+    })?;
     Ok(value)
 }
 
@@ -28,14 +34,20 @@ fn convert(file: &Path, e: serde_path_to_error::Error<serde_json::Error>) -> Err
     let inner = e.inner();
     use serde_json::error::Category;
     match inner.classify() {
-        Category::Data if path != "." && !path.is_empty() => Error::input(file, path, strip_position(inner)),
+        Category::Data if path != "." && !path.is_empty() => {
+            Error::input(file, path, strip_position(inner))
+        }
         Category::Data => Error::input(file, "(top level)", strip_position(inner)),
         Category::Eof => Error::input(
             file,
             format!("line {} column {}", inner.line(), inner.column()),
             format!("{} (the file is truncated)", strip_position(inner)),
         ),
-        _ => Error::input(file, format!("line {} column {}", inner.line(), inner.column()), strip_position(inner)),
+        _ => Error::input(
+            file,
+            format!("line {} column {}", inner.line(), inner.column()),
+            strip_position(inner),
+        ),
     }
 }
 

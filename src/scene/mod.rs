@@ -6,4 +6,6 @@
 pub mod json;
 mod profile;
 
-pub use profile::{MAX_VERTICES, Profile, ProfileForm, load_profile, parse_csv, parse_profile_json};
+pub use profile::{
+    MAX_VERTICES, Profile, ProfileForm, load_profile, parse_csv, parse_profile_json,
+};

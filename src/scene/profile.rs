@@ -13,7 +13,9 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
-use crate::geometry::{DEFAULT_FLANK_SEGMENTS, Facet, FacetError, Outline, OutlineError, Vec2, expand};
+use crate::geometry::{
+    DEFAULT_FLANK_SEGMENTS, Facet, FacetError, Outline, OutlineError, Vec2, expand,
+};
 
 /// Most vertices a profile may have (a guard against runaway files).
 pub const MAX_VERTICES: usize = 1_000_000;
@@ -68,14 +70,32 @@ struct RawFacet {
 
 /// Loads a profile file (`.csv` as CSV, anything else as JSON).
 pub fn load_profile(path: &Path) -> Result<Profile> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+    {
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let rows = parse_csv(path, &text)?;
         let points: Vec<Vec2> = rows.iter().map(|r| r.0).collect();
-        let outline = Outline::new(&points, true)
-            .map_err(|e| outline_error(path, e, |i| rows.get(i).map_or("outline".into(), |r| format!("line {}", r.1))))?;
-        return Ok(Profile { name, description: None, outline, form: ProfileForm::Outline });
+        let outline = Outline::new(&points, true).map_err(|e| {
+            outline_error(path, e, |i| {
+                rows.get(i)
+                    .map_or("outline".into(), |r| format!("line {}", r.1))
+            })
+        })?;
+        return Ok(Profile {
+            name,
+            description: None,
+            outline,
+            form: ProfileForm::Outline,
+        });
     }
     parse_profile_json(path, &text)
 }
@@ -87,41 +107,85 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
         return Err(Error::input(file, "name", "must not be empty"));
     }
     match (raw.outline_mm, raw.facets) {
-        (Some(_), Some(_)) => Err(Error::input(file, "(top level)", "give either `outline_mm` or `facets`, not both")),
-        (None, None) => Err(Error::input(file, "(top level)", "missing field `outline_mm` or `facets`")),
+        (Some(_), Some(_)) => Err(Error::input(
+            file,
+            "(top level)",
+            "give either `outline_mm` or `facets`, not both",
+        )),
+        (None, None) => Err(Error::input(
+            file,
+            "(top level)",
+            "missing field `outline_mm` or `facets`",
+        )),
         (Some(points), None) => {
             if raw.flank_segments.is_some() {
-                return Err(Error::input(file, "flank_segments", "only applies to the `facets` form"));
+                return Err(Error::input(
+                    file,
+                    "flank_segments",
+                    "only applies to the `facets` form",
+                ));
             }
             if points.len() > MAX_VERTICES {
-                return Err(Error::input(file, "outline_mm", format!("{} points; at most {MAX_VERTICES}", points.len())));
+                return Err(Error::input(
+                    file,
+                    "outline_mm",
+                    format!("{} points; at most {MAX_VERTICES}", points.len()),
+                ));
             }
             for (i, p) in points.iter().enumerate() {
                 if p.len() != 2 {
-                    return Err(Error::input(file, format!("outline_mm[{i}]"), format!("expected a point [x, y], found {} numbers", p.len())));
+                    return Err(Error::input(
+                        file,
+                        format!("outline_mm[{i}]"),
+                        format!("expected a point [x, y], found {} numbers", p.len()),
+                    ));
                 }
                 for (k, v) in p.iter().enumerate() {
                     if !v.is_finite() {
-                        return Err(Error::input(file, format!("outline_mm[{i}][{k}]"), "not a finite number"));
+                        return Err(Error::input(
+                            file,
+                            format!("outline_mm[{i}][{k}]"),
+                            "not a finite number",
+                        ));
                     }
                 }
             }
-            let pts: Vec<Vec2> = points.iter().map(|p| Vec2::new(p[0] * 1e-3, p[1] * 1e-3)).collect();
-            let outline = Outline::new(&pts, true).map_err(|e| outline_error(file, e, |i| format!("outline_mm[{i}]")))?;
-            Ok(Profile { name: raw.name, description: raw.description, outline, form: ProfileForm::Outline })
+            let pts: Vec<Vec2> = points
+                .iter()
+                .map(|p| Vec2::new(p[0] * 1e-3, p[1] * 1e-3))
+                .collect();
+            let outline = Outline::new(&pts, true)
+                .map_err(|e| outline_error(file, e, |i| format!("outline_mm[{i}]")))?;
+            Ok(Profile {
+                name: raw.name,
+                description: raw.description,
+                outline,
+                form: ProfileForm::Outline,
+            })
         }
         (None, Some(facets)) => {
             let segments = raw.flank_segments.unwrap_or(DEFAULT_FLANK_SEGMENTS);
             if segments == 0 || segments > 10_000 {
-                return Err(Error::input(file, "flank_segments", format!("{segments}; must be 1 to 10000")));
+                return Err(Error::input(
+                    file,
+                    "flank_segments",
+                    format!("{segments}; must be 1 to 10000"),
+                ));
             }
             let mut fs = Vec::with_capacity(facets.len());
             for (i, f) in facets.iter().enumerate() {
-                for (key, v) in
-                    [("normal_deg", f.normal_deg), ("distance_mm", f.distance_mm), ("x_lo_mm", f.x_lo_mm), ("x_hi_mm", f.x_hi_mm)]
-                {
+                for (key, v) in [
+                    ("normal_deg", f.normal_deg),
+                    ("distance_mm", f.distance_mm),
+                    ("x_lo_mm", f.x_lo_mm),
+                    ("x_hi_mm", f.x_hi_mm),
+                ] {
                     if !v.is_finite() {
-                        return Err(Error::input(file, format!("facets[{i}].{key}"), "not a finite number"));
+                        return Err(Error::input(
+                            file,
+                            format!("facets[{i}].{key}"),
+                            "not a finite number",
+                        ));
                     }
                 }
                 fs.push(Facet {
@@ -132,16 +196,28 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
                 });
             }
             let pts = expand(&fs, segments).map_err(|e| facet_error(file, e))?;
-            let outline = Outline::new(&pts, true)
-                .map_err(|e| Error::input(file, "facets", format!("the outline generated from the facets is invalid: {e}")))?;
-            Ok(Profile { name: raw.name, description: raw.description, outline, form: ProfileForm::Facets(fs) })
+            let outline = Outline::new(&pts, true).map_err(|e| {
+                Error::input(
+                    file,
+                    "facets",
+                    format!("the outline generated from the facets is invalid: {e}"),
+                )
+            })?;
+            Ok(Profile {
+                name: raw.name,
+                description: raw.description,
+                outline,
+                form: ProfileForm::Facets(fs),
+            })
         }
     }
 }
 
 fn facet_error(file: &Path, e: FacetError) -> Error {
     let location = match &e {
-        FacetError::TooFew { .. } | FacetError::Gap { .. } | FacetError::SameNormal { .. } => "facets".to_string(),
+        FacetError::TooFew { .. } | FacetError::Gap { .. } | FacetError::SameNormal { .. } => {
+            "facets".to_string()
+        }
         FacetError::Distance { index, .. } => format!("facets[{index}].distance_mm"),
         FacetError::Span { index, .. } => format!("facets[{index}].x_hi_mm"),
         FacetError::PastCorner { index, key, .. } => format!("facets[{index}].{key}"),
@@ -153,9 +229,9 @@ fn facet_error(file: &Path, e: FacetError) -> Error {
 /// `outline_mm[i]` or the CSV line).
 fn outline_error(file: &Path, e: OutlineError, point: impl Fn(usize) -> String) -> Error {
     let location = match &e {
-        OutlineError::NonConvex { index, .. } | OutlineError::AxisOutside { index, .. } | OutlineError::NonFinite { index } => {
-            point(*index)
-        }
+        OutlineError::NonConvex { index, .. }
+        | OutlineError::AxisOutside { index, .. }
+        | OutlineError::NonFinite { index } => point(*index),
         OutlineError::SelfIntersecting { edge_a, .. } => point(*edge_a),
         _ => "outline".to_string(),
     };
@@ -175,9 +251,14 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<Vec<(Vec2, usize)>> {
         let fields: Vec<&str> = l.split(',').map(str::trim).collect();
         let here = || format!("line {line_no}");
         if fields.len() != 2 {
-            return Err(Error::input(file, here(), format!("expected 2 fields `x_mm,y_mm`, found {}", fields.len())));
+            return Err(Error::input(
+                file,
+                here(),
+                format!("expected 2 fields `x_mm,y_mm`, found {}", fields.len()),
+            ));
         }
-        let parsed: Vec<std::result::Result<f64, _>> = fields.iter().map(|f| f.parse::<f64>()).collect();
+        let parsed: Vec<std::result::Result<f64, _>> =
+            fields.iter().map(|f| f.parse::<f64>()).collect();
         if !seen_data && parsed.iter().any(|p| p.is_err()) {
             // A header line: only `x_mm,y_mm` is accepted, so a unit mix-up is caught.
             if fields[0].eq_ignore_ascii_case("x_mm") && fields[1].eq_ignore_ascii_case("y_mm") {
@@ -195,12 +276,28 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<Vec<(Vec2, usize)>> {
         for (k, p) in parsed.into_iter().enumerate() {
             match p {
                 Ok(v) if v.is_finite() => xy[k] = v,
-                Ok(_) => return Err(Error::input(file, here(), format!("field {} `{}` is not a finite number", k + 1, fields[k]))),
-                Err(_) => return Err(Error::input(file, here(), format!("field {} `{}` is not a number", k + 1, fields[k]))),
+                Ok(_) => {
+                    return Err(Error::input(
+                        file,
+                        here(),
+                        format!("field {} `{}` is not a finite number", k + 1, fields[k]),
+                    ));
+                }
+                Err(_) => {
+                    return Err(Error::input(
+                        file,
+                        here(),
+                        format!("field {} `{}` is not a number", k + 1, fields[k]),
+                    ));
+                }
             }
         }
         if points.len() >= MAX_VERTICES {
-            return Err(Error::input(file, here(), format!("more than {MAX_VERTICES} points")));
+            return Err(Error::input(
+                file,
+                here(),
+                format!("more than {MAX_VERTICES} points"),
+            ));
         }
         points.push((Vec2::new(xy[0] * 1e-3, xy[1] * 1e-3), line_no));
     }

@@ -10,7 +10,11 @@ fn rejects(name: &str, text: &str, needles: &[&str]) {
     let p = write(dir.path(), name, text);
     let r = vvl(["check".as_ref(), p.as_os_str()]);
     assert_eq!(r.code, 2, "{name}: exit {} stderr {}", r.code, r.stderr);
-    assert!(r.stderr.contains(name), "{name}: file not named in: {}", r.stderr);
+    assert!(
+        r.stderr.contains(name),
+        "{name}: file not named in: {}",
+        r.stderr
+    );
     for n in needles {
         assert!(r.stderr.contains(n), "{name}: `{n}` not in: {}", r.stderr);
     }
@@ -22,17 +26,29 @@ const SQUARE: &str = r#"[[-5,-5],[5,-5],[5,5],[-5,5]]"#;
 
 #[test]
 fn malformed_json() {
-    rejects("malformed.json", r#"{"name": "x", "outline_mm": [[1, 2],, ]}"#, &["line 1 column", "expected value"]);
+    rejects(
+        "malformed.json",
+        r#"{"name": "x", "outline_mm": [[1, 2],, ]}"#,
+        &["line 1 column", "expected value"],
+    );
 }
 
 #[test]
 fn truncated_json() {
-    rejects("truncated.json", "{\"name\": \"x\", \"outline_mm\": [[1, 2], [3,", &["line 1", "truncated"]);
+    rejects(
+        "truncated.json",
+        "{\"name\": \"x\", \"outline_mm\": [[1, 2], [3,",
+        &["line 1", "truncated"],
+    );
 }
 
 #[test]
 fn unknown_key_top_level_and_nested() {
-    rejects("unknown.json", &format!(r#"{{"name": "x", "outline_mm": {SQUARE}, "colour": 3}}"#), &["unknown field `colour`"]);
+    rejects(
+        "unknown.json",
+        &format!(r#"{{"name": "x", "outline_mm": {SQUARE}, "colour": 3}}"#),
+        &["unknown field `colour`"],
+    );
     rejects(
         "unknown_nested.json",
         r#"{"name": "x", "facets": [{"normal_deg": 0, "distance_mm": 5, "x_lo_mm": -1, "x_hi_mm": 1, "distance_in": 3}]}"#,
@@ -42,8 +58,16 @@ fn unknown_key_top_level_and_nested() {
 
 #[test]
 fn missing_keys() {
-    rejects("no_name.json", &format!(r#"{{"outline_mm": {SQUARE}}}"#), &["missing field `name`"]);
-    rejects("no_outline.json", r#"{"name": "x"}"#, &["missing field `outline_mm` or `facets`"]);
+    rejects(
+        "no_name.json",
+        &format!(r#"{{"outline_mm": {SQUARE}}}"#),
+        &["missing field `name`"],
+    );
+    rejects(
+        "no_outline.json",
+        r#"{"name": "x"}"#,
+        &["missing field `outline_mm` or `facets`"],
+    );
     rejects(
         "facet_missing.json",
         r#"{"name": "x", "facets": [{"normal_deg": 0, "distance_mm": 5, "x_lo_mm": -1}]}"#,
@@ -53,19 +77,39 @@ fn missing_keys() {
 
 #[test]
 fn non_number_and_non_finite_coordinates() {
-    rejects("string.json", r#"{"name": "x", "outline_mm": [[-5,-5],[5,"five"],[5,5]]}"#, &["outline_mm[1][1]", "invalid type"]);
-    rejects("huge.json", r#"{"name": "x", "outline_mm": [[-5,-5],[5,1e999],[5,5]]}"#, &["number out of range"]);
-    rejects("three.json", r#"{"name": "x", "outline_mm": [[-5,-5,1],[5,5],[5,5]]}"#, &["outline_mm[0]", "expected a point [x, y], found 3 numbers"]);
+    rejects(
+        "string.json",
+        r#"{"name": "x", "outline_mm": [[-5,-5],[5,"five"],[5,5]]}"#,
+        &["outline_mm[1][1]", "invalid type"],
+    );
+    rejects(
+        "huge.json",
+        r#"{"name": "x", "outline_mm": [[-5,-5],[5,1e999],[5,5]]}"#,
+        &["number out of range"],
+    );
+    rejects(
+        "three.json",
+        r#"{"name": "x", "outline_mm": [[-5,-5,1],[5,5],[5,5]]}"#,
+        &["outline_mm[0]", "expected a point [x, y], found 3 numbers"],
+    );
 }
 
 #[test]
 fn too_few_distinct_points() {
-    rejects("two.json", r#"{"name": "x", "outline_mm": [[0,0],[1,0],[1,0.0000000000001],[0,0]]}"#, &["only 2 distinct point"]);
+    rejects(
+        "two.json",
+        r#"{"name": "x", "outline_mm": [[0,0],[1,0],[1,0.0000000000001],[0,0]]}"#,
+        &["only 2 distinct point"],
+    );
 }
 
 #[test]
 fn self_intersecting_outline() {
-    rejects("bowtie.json", r#"{"name": "x", "outline_mm": [[-5,-5],[5,5],[5,-5],[-5,5]]}"#, &["self-intersecting", "crosses edge"]);
+    rejects(
+        "bowtie.json",
+        r#"{"name": "x", "outline_mm": [[-5,-5],[5,5],[5,-5],[-5,5]]}"#,
+        &["self-intersecting", "crosses edge"],
+    );
 }
 
 #[test]
@@ -79,7 +123,11 @@ fn non_convex_outline_names_the_vertex_and_turn() {
 
 #[test]
 fn axis_outside_outline() {
-    rejects("offset.json", r#"{"name": "x", "outline_mm": [[1,1],[5,1],[5,5],[1,5]]}"#, &["axis (0, 0) is not inside"]);
+    rejects(
+        "offset.json",
+        r#"{"name": "x", "outline_mm": [[1,1],[5,1],[5,5],[1,5]]}"#,
+        &["axis (0, 0) is not inside"],
+    );
 }
 
 #[test]
@@ -112,18 +160,42 @@ fn facet_errors_name_the_facet_key() {
 
 #[test]
 fn csv_errors_name_the_line() {
-    rejects("units.csv", "x_in,y_in\n1,2\n", &["line 1", "not `x_mm,y_mm`", "millimetres"]);
-    rejects("nan.csv", "x_mm,y_mm\n-5,-5\n5,NaN\n5,5\n", &["line 3", "not a finite number"]);
-    rejects("word.csv", "-5,-5\n5,five\n5,5\n", &["line 2", "`five` is not a number"]);
-    rejects("fields.csv", "-5,-5\n5,5,5\n", &["line 2", "expected 2 fields"]);
-    rejects("dent.csv", "# a comment\n-5,-5\n5,-5\n5,5\n0,1\n-5,5\n", &["line 5", "non-convex"]);
+    rejects(
+        "units.csv",
+        "x_in,y_in\n1,2\n",
+        &["line 1", "not `x_mm,y_mm`", "millimetres"],
+    );
+    rejects(
+        "nan.csv",
+        "x_mm,y_mm\n-5,-5\n5,NaN\n5,5\n",
+        &["line 3", "not a finite number"],
+    );
+    rejects(
+        "word.csv",
+        "-5,-5\n5,five\n5,5\n",
+        &["line 2", "`five` is not a number"],
+    );
+    rejects(
+        "fields.csv",
+        "-5,-5\n5,5,5\n",
+        &["line 2", "expected 2 fields"],
+    );
+    rejects(
+        "dent.csv",
+        "# a comment\n-5,-5\n5,-5\n5,5\n0,1\n-5,5\n",
+        &["line 5", "non-convex"],
+    );
 }
 
 #[test]
 fn missing_file() {
     let r = vvl(["check", "no/such/profile.json"]);
     assert_eq!(r.code, 2);
-    assert!(r.stderr.contains("no/such/profile.json") && r.stderr.contains("cannot read"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("no/such/profile.json") && r.stderr.contains("cannot read"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]

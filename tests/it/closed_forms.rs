@@ -6,15 +6,20 @@ use std::f64::consts::{PI, TAU};
 use vvl::geometry::{Outline, SupportMap, Vec2, analyse};
 
 fn polygon_mm(points: &[(f64, f64)]) -> Outline {
-    let v: Vec<Vec2> = points.iter().map(|&(x, y)| Vec2::new(x * 1e-3, y * 1e-3)).collect();
+    let v: Vec<Vec2> = points
+        .iter()
+        .map(|&(x, y)| Vec2::new(x * 1e-3, y * 1e-3))
+        .collect();
     Outline::new(&v, true).expect("valid outline")
 }
 
 fn regular(n: usize, r: f64, phase: f64) -> Outline {
-    let v: Vec<Vec2> = (0..n).map(|k| {
-        let a = phase + TAU * k as f64 / n as f64;
-        Vec2::new(r * a.cos(), r * a.sin())
-    }).collect();
+    let v: Vec<Vec2> = (0..n)
+        .map(|k| {
+            let a = phase + TAU * k as f64 / n as f64;
+            Vec2::new(r * a.cos(), r * a.sin())
+        })
+        .collect();
     Outline::new(&v, true).unwrap()
 }
 
@@ -27,7 +32,11 @@ fn square_support_is_a_times_abs_cos_plus_abs_sin() {
         let alpha = -TAU + 2.0 * TAU * k as f64 / 3600.0;
         let q = map.query(alpha);
         let exact = a * (alpha.cos().abs() + alpha.sin().abs());
-        assert!((q.h - exact).abs() < 1e-15, "α = {alpha}: {} vs {exact}", q.h);
+        assert!(
+            (q.h - exact).abs() < 1e-15,
+            "α = {alpha}: {} vs {exact}",
+            q.h
+        );
         // The arm is dh/dα = a(−sign(cos)·sin + sign(sin)·cos) away from flush angles.
         if (alpha / (PI / 2.0)).fract().abs() > 1e-6 {
             let d = a * (-alpha.cos().signum() * alpha.sin() + alpha.sin().signum() * alpha.cos());
@@ -49,7 +58,10 @@ fn regular_polygon_support_and_locks() {
             // Distance from α to the nearest vertex angle.
             let d = (alpha - phase).rem_euclid(sector);
             let delta = d.min(sector - d);
-            assert!((map.query(alpha).h - r * delta.cos()).abs() < 1e-15, "n = {n}");
+            assert!(
+                (map.query(alpha).h - r * delta.cos()).abs() < 1e-15,
+                "n = {n}"
+            );
         }
         // Every edge is a lock: h = R cos(π/n), margin = R sin(π/n), and basins are
         // bounded by unstable points at the vertices, one sector apart.
@@ -85,7 +97,14 @@ fn single_facet() -> Outline {
 fn single_facet_lock_margin_and_basin_from_its_end_points() {
     let map = SupportMap::new(&single_facet());
     let shift = 90f64.to_radians();
-    let a = analyse(&map, shift, (-40f64).to_radians(), 40f64.to_radians(), 0.0, 0.0);
+    let a = analyse(
+        &map,
+        shift,
+        (-40f64).to_radians(),
+        40f64.to_radians(),
+        0.0,
+        0.0,
+    );
     assert_eq!(a.locks.len(), 1);
     let l = &a.locks[0];
     assert!(l.theta.abs() < 1e-15);
@@ -93,14 +112,26 @@ fn single_facet_lock_margin_and_basin_from_its_end_points() {
     assert!((l.x_lo + 2e-3).abs() < 1e-15 && (l.x_hi - 3e-3).abs() < 1e-15);
     assert!((l.margin() - 2e-3).abs() < 1e-15);
     // Basin edges: the foot passes the facet's end corners.
-    assert!((l.basin.0 + (3.0f64 / 5.0).atan()).abs() < 1e-12, "{:?}", l.basin);
-    assert!((l.basin.1 - (2.0f64 / 5.0).atan()).abs() < 1e-12, "{:?}", l.basin);
+    assert!(
+        (l.basin.0 + (3.0f64 / 5.0).atan()).abs() < 1e-12,
+        "{:?}",
+        l.basin
+    );
+    assert!(
+        (l.basin.1 - (2.0f64 / 5.0).atan()).abs() < 1e-12,
+        "{:?}",
+        l.basin
+    );
     // The flush angle moves with the outline: turned by γ, it locks at −γ.
     for g in [-0.3f64, 0.1, 0.25] {
-        let v: Vec<Vec2> = single_facet().vertices().iter().map(|p| {
-            let (s, c) = g.sin_cos();
-            Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y)
-        }).collect();
+        let v: Vec<Vec2> = single_facet()
+            .vertices()
+            .iter()
+            .map(|p| {
+                let (s, c) = g.sin_cos();
+                Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y)
+            })
+            .collect();
         let m = SupportMap::new(&Outline::new(&v, true).unwrap());
         let b = analyse(&m, shift, -0.8, 0.8, 0.0, 0.0);
         assert_eq!(b.locks.len(), 1);
@@ -113,7 +144,14 @@ fn friction_extends_the_hold_range_by_the_friction_angle() {
     let map = SupportMap::new(&single_facet());
     let shift = 90f64.to_radians();
     let mu: f64 = 0.1;
-    let a = analyse(&map, shift, (-40f64).to_radians(), 40f64.to_radians(), mu, 0.0);
+    let a = analyse(
+        &map,
+        shift,
+        (-40f64).to_radians(),
+        40f64.to_radians(),
+        mu,
+        0.0,
+    );
     let l = &a.locks[0];
     let (lo, hi) = l.friction_hold.unwrap();
     assert!((hi - ((2.0f64 / 5.0).atan() + mu.atan())).abs() < 1e-12);

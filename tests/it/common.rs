@@ -16,7 +16,11 @@ where
     I: IntoIterator<Item = S>,
     S: AsRef<std::ffi::OsStr>,
 {
-    let out = Command::new(env!("CARGO_BIN_EXE_vvl")).args(args).current_dir(repo()).output().expect("run vvl");
+    let out = Command::new(env!("CARGO_BIN_EXE_vvl"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("run vvl");
     Run {
         code: out.status.code().unwrap_or(-1),
         stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -50,7 +54,10 @@ pub fn rerun_python() -> Option<PathBuf> {
     ];
     for c in candidates.into_iter().flatten() {
         let ok = Command::new(&c)
-            .args(["-c", "import rerun, sys; sys.exit(0 if rerun.__version__ == '0.36.3' else 1)"])
+            .args([
+                "-c",
+                "import rerun, sys; sys.exit(0 if rerun.__version__ == '0.36.3' else 1)",
+            ])
             .env("RERUN_ANALYTICS", "off")
             .status()
             .is_ok_and(|s| s.success());

@@ -29,7 +29,12 @@ fn every_profile_matches_its_golden() {
         let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
         let golden = repo().join("tests/golden").join(format!("{stem}.json"));
         assert!(golden.exists(), "no golden for {}", p.display());
-        let r = vvl(["check".as_ref(), p.as_os_str(), "--expect".as_ref(), golden.as_os_str()]);
+        let r = vvl([
+            "check".as_ref(),
+            p.as_os_str(),
+            "--expect".as_ref(),
+            golden.as_os_str(),
+        ]);
         assert!(r.stderr.contains("no differences"), "{stem}: {}", r.stderr);
         let expected = if stem.starts_with("flawed") { 1 } else { 0 };
         assert_eq!(r.code, expected, "{stem}: {}", r.stdout);
@@ -42,10 +47,18 @@ fn flawed_profiles_fail_for_their_reason() {
         let r = vvl(["check", &format!("profiles/{name}.json"), "--json"]);
         assert_eq!(r.code, 1, "{name}");
         let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
-        v["checks"].as_array().unwrap().iter().filter(|c| !c["ok"].as_bool().unwrap()).map(|c| c["name"].as_str().unwrap().to_string()).collect()
+        v["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| !c["ok"].as_bool().unwrap())
+            .map(|c| c["name"].as_str().unwrap().to_string())
+            .collect()
     };
     assert!(fails("flawed_middle_foot_outside").contains(&"lock_at_middle_offset_deg".to_string()));
-    assert!(fails("flawed_narrow_middle_basin").contains(&"middle_basin_clearance_deg".to_string()));
+    assert!(
+        fails("flawed_narrow_middle_basin").contains(&"middle_basin_clearance_deg".to_string())
+    );
     assert_eq!(fails("flawed_extra_lock"), ["other_locks_count"]);
 }
 
@@ -57,7 +70,12 @@ fn a_changed_profile_is_caught_with_every_difference_listed() {
     assert_ne!(text, changed);
     let p = write(dir.path(), "reference_sprag.json", &changed);
     let golden = repo().join("tests/golden/reference_sprag.json");
-    let r = vvl(["check".as_ref(), p.as_os_str(), "--expect".as_ref(), golden.as_os_str()]);
+    let r = vvl([
+        "check".as_ref(),
+        p.as_os_str(),
+        "--expect".as_ref(),
+        golden.as_os_str(),
+    ]);
     assert_eq!(r.code, 1);
     assert!(r.stderr.contains("difference(s)"), "{}", r.stderr);
     assert!(r.stderr.contains("locks[1].retainer_mm"), "{}", r.stderr);
@@ -67,17 +85,36 @@ fn a_changed_profile_is_caught_with_every_difference_listed() {
 fn bless_then_expect_round_trips() {
     let dir = tempdir();
     let g = dir.path().join("g.json");
-    let r = vvl(["check".as_ref(), "profiles/reference_sprag.json".as_ref(), "--expect".as_ref(), g.as_os_str(), "--bless".as_ref()]);
+    let r = vvl([
+        "check".as_ref(),
+        "profiles/reference_sprag.json".as_ref(),
+        "--expect".as_ref(),
+        g.as_os_str(),
+        "--bless".as_ref(),
+    ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let r = vvl(["check".as_ref(), "profiles/reference_sprag.json".as_ref(), "--expect".as_ref(), g.as_os_str()]);
+    let r = vvl([
+        "check".as_ref(),
+        "profiles/reference_sprag.json".as_ref(),
+        "--expect".as_ref(),
+        g.as_os_str(),
+    ]);
     assert_eq!(r.code, 0);
     assert!(r.stderr.contains("no differences"));
 }
 
 #[test]
 fn outline_and_facet_forms_of_the_reference_agree() {
-    let a: serde_json::Value = serde_json::from_str(&vvl(["check", "profiles/reference_sprag.json", "--json"]).stdout).unwrap();
-    let b: serde_json::Value = serde_json::from_str(&vvl(["check", "profiles/reference_sprag_outline.csv", "--json"]).stdout).unwrap();
-    let d: Vec<String> = vvl::record::golden::compare(&a, &b).iter().map(|d| d.path.clone()).collect();
+    let a: serde_json::Value =
+        serde_json::from_str(&vvl(["check", "profiles/reference_sprag.json", "--json"]).stdout)
+            .unwrap();
+    let b: serde_json::Value = serde_json::from_str(
+        &vvl(["check", "profiles/reference_sprag_outline.csv", "--json"]).stdout,
+    )
+    .unwrap();
+    let d: Vec<String> = vvl::record::golden::compare(&a, &b)
+        .iter()
+        .map(|d| d.path.clone())
+        .collect();
     assert_eq!(d, ["profile"]);
 }

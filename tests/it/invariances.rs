@@ -9,25 +9,42 @@ fn ellipse(angles: &[f64], a: f64, b: f64, c: (f64, f64)) -> Vec<Vec2> {
     let mut t: Vec<f64> = angles.to_vec();
     t.sort_by(f64::total_cmp);
     t.dedup_by(|x, y| (*x - *y).abs() < 1e-3);
-    t.iter().map(|&s| Vec2::new(c.0 + a * s.cos(), c.1 + b * s.sin())).collect()
+    t.iter()
+        .map(|&s| Vec2::new(c.0 + a * s.cos(), c.1 + b * s.sin()))
+        .collect()
 }
 
 fn poly_strategy() -> impl Strategy<Value = Vec<Vec2>> {
-    (prop::collection::vec(0.0..std::f64::consts::TAU, 5..60), 5e-3..12e-3, 5e-3..12e-3, -2e-3..2e-3, -2e-3..2e-3)
+    (
+        prop::collection::vec(0.0..std::f64::consts::TAU, 5..60),
+        5e-3..12e-3,
+        5e-3..12e-3,
+        -2e-3..2e-3,
+        -2e-3..2e-3,
+    )
         .prop_map(|(ang, a, b, cx, cy)| ellipse(&ang, a, b, (cx, cy)))
-        .prop_filter("at least 4 points, axis inside", |v| v.len() >= 4 && Outline::new(v, true).is_ok())
+        .prop_filter("at least 4 points, axis inside", |v| {
+            v.len() >= 4 && Outline::new(v, true).is_ok()
+        })
 }
 
 fn rotate(v: &[Vec2], g: f64) -> Vec<Vec2> {
     let (s, c) = g.sin_cos();
-    v.iter().map(|p| Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y)).collect()
+    v.iter()
+        .map(|p| Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y))
+        .collect()
 }
 
 fn same(a: &Analysis, b: &Analysis, scale: f64) {
     assert_eq!(a.locks.len(), b.locks.len());
     assert_eq!(a.unstable.len(), b.unstable.len());
     for (x, y) in a.locks.iter().zip(&b.locks) {
-        assert!((x.theta - y.theta).abs() < 1e-9, "{} vs {}", x.theta, y.theta);
+        assert!(
+            (x.theta - y.theta).abs() < 1e-9,
+            "{} vs {}",
+            x.theta,
+            y.theta
+        );
         assert!((x.margin() * scale - y.margin()).abs() < 1e-12);
         assert!((x.h * scale - y.h).abs() < 1e-12);
         assert!((x.basin.0 - y.basin.0).abs() < 1e-9 && (x.basin.1 - y.basin.1).abs() < 1e-9);

@@ -26,17 +26,36 @@ fn check_recording_reads_back_with_the_documented_entities() {
 
     // `rerun rrd verify` passes.
     let rerun_cli = py.with_file_name("rerun");
-    let v = Command::new(&rerun_cli).args(["rrd", "verify"]).arg(&rrd).env("CI", "1").output().expect("rerun rrd verify");
-    assert!(v.status.success(), "rrd verify: {}", String::from_utf8_lossy(&v.stderr));
+    let v = Command::new(&rerun_cli)
+        .args(["rrd", "verify"])
+        .arg(&rrd)
+        .env("CI", "1")
+        .output()
+        .expect("rerun rrd verify");
+    assert!(
+        v.status.success(),
+        "rrd verify: {}",
+        String::from_utf8_lossy(&v.stderr)
+    );
 
     let out = Command::new(&py)
         .arg(repo().join("tools/rrd_read.py"))
         .arg(&rrd)
-        .args(["--values", "plots/retainer_mm", "plots/arm_mm", "self_lock/locked", "self_lock/foot"])
+        .args([
+            "--values",
+            "plots/retainer_mm",
+            "plots/arm_mm",
+            "self_lock/locked",
+            "self_lock/foot",
+        ])
         .env("RERUN_ANALYTICS", "off")
         .output()
         .expect("rrd_read.py");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let dump: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let ents = dump["entities"].as_object().unwrap();
     for p in [
@@ -52,11 +71,24 @@ fn check_recording_reads_back_with_the_documented_entities() {
         "plots/arm_mm",
         "events",
     ] {
-        assert!(ents.contains_key(p), "missing entity {p}: {:?}", ents.keys().collect::<Vec<_>>());
+        assert!(
+            ents.contains_key(p),
+            "missing entity {p}: {:?}",
+            ents.keys().collect::<Vec<_>>()
+        );
     }
     assert_eq!(ents["mechanism/sprag_cam/outline"]["static_rows"], 1);
-    assert_eq!(ents["plots/retainer_mm"]["rows"].as_u64().unwrap() as usize, samples.len());
-    assert!(ents["plots/retainer_mm"]["timelines"].as_array().unwrap().iter().any(|t| t == "swing"));
+    assert_eq!(
+        ents["plots/retainer_mm"]["rows"].as_u64().unwrap() as usize,
+        samples.len()
+    );
+    assert!(
+        ents["plots/retainer_mm"]["timelines"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|t| t == "swing")
+    );
 
     let vals = &dump["values"];
     let col = |ent: &str| -> Vec<serde_json::Value> {
@@ -67,12 +99,20 @@ fn check_recording_reads_back_with_the_documented_entities() {
     let h = col("plots/retainer_mm");
     let x = col("plots/arm_mm");
     let locked = col("self_lock/locked");
-    let swing = vals["plots/retainer_mm"]["time"]["swing"].as_array().unwrap();
+    let swing = vals["plots/retainer_mm"]["time"]["swing"]
+        .as_array()
+        .unwrap();
     for (i, s) in samples.iter().enumerate() {
         let hv = h[i][0].as_f64().unwrap();
-        assert!((hv - s["retainer_mm"].as_f64().unwrap()).abs() < 1e-12, "sample {i}");
+        assert!(
+            (hv - s["retainer_mm"].as_f64().unwrap()).abs() < 1e-12,
+            "sample {i}"
+        );
         assert!((x[i][0].as_f64().unwrap() - s["arm_mm"].as_f64().unwrap()).abs() < 1e-12);
-        assert_eq!(locked[i][0].as_f64().unwrap() == 1.0, s["locked"].as_bool().unwrap());
+        assert_eq!(
+            locked[i][0].as_f64().unwrap() == 1.0,
+            s["locked"].as_bool().unwrap()
+        );
         let tick = (s["theta_deg"].as_f64().unwrap() * 1000.0).round() as i64;
         assert_eq!(swing[i].as_i64().unwrap(), tick);
     }
