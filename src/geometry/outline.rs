@@ -150,18 +150,9 @@ impl Outline {
         let scale = kept.iter().map(|k| k.1.norm()).fold(0.0, f64::max);
         if area.abs() <= 1e-12 * scale * scale {
             // Zero area: either all on one line, or lobes of opposite winding (a bow tie).
-            let pts: Vec<Vec2> = kept.iter().map(|k| k.1).collect();
-            if let Some((a, b)) = find_crossing(&pts) {
-                let n = pts.len();
-                let p = segment_intersection(pts[a], pts[(a + 1) % n], pts[b], pts[(b + 1) % n]);
-                return Err(OutlineError::SelfIntersecting {
-                    edge_a: kept[a].0,
-                    edge_a_next: kept[(a + 1) % n].0,
-                    edge_b: kept[b].0,
-                    edge_b_next: kept[(b + 1) % n].0,
-                    x_mm: p.x * 1e3,
-                    y_mm: p.y * 1e3,
-                });
+            let (index, pts): (Vec<usize>, Vec<Vec2>) = kept.iter().copied().unzip();
+            if let Some(e) = crossing_error(&pts, &index) {
+                return Err(e);
             }
             return Err(OutlineError::Degenerate {
                 area_mm2: area * 1e6,
@@ -195,21 +186,8 @@ impl Outline {
                 worst = Some((i, turn));
             }
         }
-        if let Some((a, b)) = find_crossing(&vertices) {
-            let p = segment_intersection(
-                vertices[a],
-                vertices[(a + 1) % n],
-                vertices[b],
-                vertices[(b + 1) % n],
-            );
-            return Err(OutlineError::SelfIntersecting {
-                edge_a: source_index[a],
-                edge_a_next: source_index[(a + 1) % n],
-                edge_b: source_index[b],
-                edge_b_next: source_index[(b + 1) % n],
-                x_mm: p.x * 1e3,
-                y_mm: p.y * 1e3,
-            });
+        if let Some(e) = crossing_error(&vertices, &source_index) {
+            return Err(e);
         }
         if let Some((i, turn)) = worst {
             return Err(OutlineError::NonConvex {
@@ -331,6 +309,22 @@ fn merge_straight_runs(v: &[Vec2]) -> Vec<Vec2> {
         a = end;
     }
     out
+}
+
+/// The self-intersection error for the first crossing pair of edges of `v`, if any;
+/// `source_index` maps each point back to its index in the input.
+fn crossing_error(v: &[Vec2], source_index: &[usize]) -> Option<OutlineError> {
+    let (a, b) = find_crossing(v)?;
+    let n = v.len();
+    let p = segment_intersection(v[a], v[(a + 1) % n], v[b], v[(b + 1) % n]);
+    Some(OutlineError::SelfIntersecting {
+        edge_a: source_index[a],
+        edge_a_next: source_index[(a + 1) % n],
+        edge_b: source_index[b],
+        edge_b_next: source_index[(b + 1) % n],
+        x_mm: p.x * 1e3,
+        y_mm: p.y * 1e3,
+    })
 }
 
 /// Finds a pair of non-adjacent edges that intersect (O(N²), only on suspicious input).
