@@ -22,7 +22,7 @@ use serde::Serialize;
 
 use super::outline::Outline;
 use super::selflock::{Analysis, Bound, analyse};
-use super::support::{Contact, SupportMap};
+use super::support::{Contact, Support, SupportMap};
 
 /// Parameters of a check (SI: radians, metres).
 #[derive(Debug, Clone, PartialEq)]
@@ -288,6 +288,8 @@ pub struct CheckResult {
     pub analysis: Analysis,
     /// Sampled curve.
     pub samples: Vec<Sample>,
+    /// The support query behind each sample: (θ in rad, result), in the same order.
+    pub supports: Vec<(f64, Support)>,
     /// The report (samples not attached).
     pub report: CheckReport,
 }
@@ -430,21 +432,22 @@ pub fn check(
     });
     let valid = checks.iter().all(|c| c.ok);
 
-    let samples: Vec<Sample> = sample_angles(params)
+    let supports: Vec<(f64, Support)> = sample_angles(params)
         .into_iter()
-        .map(|theta| {
-            let s = map.query(params.shift - theta);
-            Sample {
-                theta_deg: deg(theta),
-                retainer_mm: s.h * 1e3,
-                arm_mm: s.arm * 1e3,
-                contact: match s.contact {
-                    Contact::Vertex(_) => "vertex",
-                    Contact::Facet(_) => "facet",
-                },
-                locked: s.locked(params.min_facet_width),
-                friction_locked: s.arm.abs() <= params.friction * s.h,
-            }
+        .map(|theta| (theta, map.query(params.shift - theta)))
+        .collect();
+    let samples: Vec<Sample> = supports
+        .iter()
+        .map(|&(theta, s)| Sample {
+            theta_deg: deg(theta),
+            retainer_mm: s.h * 1e3,
+            arm_mm: s.arm * 1e3,
+            contact: match s.contact {
+                Contact::Vertex(_) => "vertex",
+                Contact::Facet(_) => "facet",
+            },
+            locked: s.locked(params.min_facet_width),
+            friction_locked: s.arm.abs() <= params.friction * s.h,
         })
         .collect();
 
@@ -475,6 +478,7 @@ pub fn check(
         map,
         analysis,
         samples,
+        supports,
         report,
     })
 }

@@ -23,7 +23,7 @@ use rerun::{
     Transform3D,
 };
 
-use crate::geometry::{CheckResult, Contact, Vec2, sample_angles, unit};
+use crate::geometry::{CheckResult, Contact, Vec2, unit};
 
 /// Half-length of the drawn retainer face (mm).
 pub const FACE_HALF_LENGTH_MM: f64 = 12.0;
@@ -62,9 +62,8 @@ pub fn record_check(
     let s = unit(params.shift);
     let t = Vec2::new(-s.y, s.x);
     let corners = result.map.corners();
-    for theta in sample_angles(params) {
+    for &(theta, q) in &result.supports {
         rec.set_time_sequence(SWING_TIMELINE, swing_tick(theta));
-        let q = result.map.query(params.shift - theta);
         rec.log(
             "mechanism/sprag_cam",
             &Transform3D::from_rotation(RotationAxisAngle::new(
