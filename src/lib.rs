@@ -7,11 +7,15 @@
 //! * [`geometry`] — convex outlines, the support function, the self-lock check;
 //! * [`hydraulics`] — the lumped actuator model;
 //! * [`scene`] — input files → checked domain types, errors with key paths;
-//! * [`record`] — JSON/CSV/Rerun outputs, atomic writes, golden comparison.
+//! * [`coupling`] — a run: the stand-alone actuator with the table load;
+//! * [`record`] — JSON/CSV/Rerun outputs, atomic writes, golden comparison;
+//! * [`ffi`] — a C interface to the right-hand side, for independent reference solvers.
 //!
 //! Everything inside is SI; units appear in file keys and report keys.
 
+pub mod coupling;
 pub mod error;
+pub mod ffi;
 pub mod geometry;
 pub mod hydraulics;
 pub mod record;

@@ -5,6 +5,7 @@
 
 mod check;
 mod expand;
+mod run;
 
 use std::process::ExitCode;
 
@@ -33,6 +34,8 @@ enum Command {
     Check(check::CheckArgs),
     /// Expand a profile (e.g. the facet form) into its validated outline, as JSON or CSV.
     Expand(expand::ExpandArgs),
+    /// Simulate a scene: the actuator switching on its schedule; summary, CSV, recording.
+    Run(run::RunArgs),
 }
 
 /// Parses the command line, runs it and maps the outcome to an exit code.
@@ -41,6 +44,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(args) => check::run(args),
         Command::Expand(args) => expand::run(args),
+        Command::Run(args) => run::run_cmd(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -10,7 +10,9 @@
 //! ```
 //!
 //! Each stage is a Newton solve with the matrix `M = I − hγJ` (J from
-//! [`OdeSystem::jacobian`] at the step start, one LU per step, nalgebra). The local
+//! [`OdeSystem::jacobian`], nalgebra LU). J and the LU are kept between steps (a
+//! [`Workspace`]) while Newton converges in at most 3 iterations per stage; the LU is
+//! redone when h changes, J when Newton slows down or fails. The local
 //! error is estimated against the first-order `ŷ = y + h K1`, filtered through `M⁻¹`
 //! so that stiff components do not inflate it (Hairer & Wanner, *Solving ODEs II*,
 //! §IV.8): `err = M⁻¹ · hγ(K2 − K1)`, measured in the weighted RMS norm with
@@ -33,6 +35,49 @@ pub trait OdeSystem {
     fn rhs(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>);
     /// Jacobian `∂f/∂y` into `j` (dim × dim).
     fn jacobian(&self, t: f64, y: &DVector<f64>, j: &mut DMatrix<f64>);
+    /// Typical magnitude of component `i`: its absolute tolerance is `atol·scale`.
+    /// `f64::INFINITY` leaves a component out of the error norm (quadratures that do not
+    /// feed back). Default 1.
+    fn tolerance_scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+}
+
+/// A forward-difference Jacobian of `sys.rhs` into `j`, with the increment
+/// `δ_k = √ε·max(|y_k|, s_k)` scaled by the component's typical magnitude `s_k` (its
+/// tolerance scale). Components with an infinite scale are quadratures that nothing
+/// depends on: their columns are zero. Costs one right-hand side per other component;
+/// `f0` is `rhs(t, y)`, already evaluated.
+pub fn difference_jacobian<S: OdeSystem + ?Sized>(
+    sys: &S,
+    t: f64,
+    y: &DVector<f64>,
+    f0: &DVector<f64>,
+    j: &mut DMatrix<f64>,
+) {
+    let n = sys.dim();
+    let mut yp = y.clone();
+    let mut fp = DVector::zeros(n);
+    let sqrt_eps = f64::EPSILON.sqrt();
+    for k in 0..n {
+        let s = sys.tolerance_scale(k);
+        if s.is_infinite() {
+            // A quadrature: nothing depends on it.
+            for i in 0..n {
+                j[(i, k)] = 0.0;
+            }
+            continue;
+        }
+        let typical = if s.is_finite() { s } else { 1.0 };
+        let delta = sqrt_eps * y[k].abs().max(typical);
+        yp[k] = y[k] + delta;
+        let d = yp[k] - y[k];
+        sys.rhs(t, &yp, &mut fp);
+        for i in 0..n {
+            j[(i, k)] = (fp[i] - f0[i]) / d;
+        }
+        yp[k] = y[k];
+    }
 }
 
 /// Tolerances and limits (defaults in each field's doc).
@@ -99,23 +144,43 @@ pub enum IntegratorError {
     },
 }
 
-impl Work {
-    fn new(n: usize) -> Self {
+impl Workspace {
+    /// A workspace for systems of dimension `n`.
+    pub fn new(n: usize) -> Self {
         Self {
             j: DMatrix::zeros(n, n),
+            lu: None,
+            j_fresh: false,
+            j_valid: false,
             k1: DVector::zeros(n),
             k2: DVector::zeros(n),
             z: DVector::zeros(n),
             f: DVector::zeros(n),
         }
     }
+
+    /// Forgets the Jacobian (call after the system changed discontinuously, e.g. a new
+    /// valve command): the next step evaluates a new one.
+    pub fn invalidate(&mut self) {
+        self.j_valid = false;
+        self.lu = None;
+    }
 }
 
 const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
 
-/// Work space of one step, reused between calls.
-struct Work {
+/// Newton iterations per stage beyond which the Jacobian is refreshed for the next step.
+const SLOW_NEWTON: u64 = 3;
+
+/// Work space reused between steps and calls: the Jacobian and the LU of
+/// `I − hγJ` are kept while the Newton iterations converge (a stale Jacobian only slows
+/// Newton; it does not change the solution). A Newton failure with a stale Jacobian
+/// retries the same step with a fresh one.
+pub struct Workspace {
     j: DMatrix<f64>,
+    lu: Option<(f64, nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>)>,
+    j_fresh: bool,
+    j_valid: bool,
     k1: DVector<f64>,
     k2: DVector<f64>,
     z: DVector<f64>,
@@ -134,7 +199,7 @@ impl Sdirk2 {
         stats: &mut Stats,
     ) -> Option<(DVector<f64>, f64)> {
         let n = sys.dim();
-        let mut w = Work::new(n);
+        let mut w = Workspace::new(n);
         self.step_with(sys, t, y, h, stats, &mut w)
     }
 
@@ -145,15 +210,26 @@ impl Sdirk2 {
         y: &DVector<f64>,
         h: f64,
         stats: &mut Stats,
-        w: &mut Work,
+        w: &mut Workspace,
     ) -> Option<(DVector<f64>, f64)> {
         let n = sys.dim();
-        sys.jacobian(t, y, &mut w.j);
-        stats.jacobian_evals += 1;
-        let m = DMatrix::<f64>::identity(n, n) - &w.j * (h * GAMMA);
-        let lu = m.lu();
-        stats.lu_decompositions += 1;
-        let scale = |v: &DVector<f64>, i: usize| self.atol + self.rtol * v[i].abs();
+        if !w.j_valid {
+            sys.jacobian(t, y, &mut w.j);
+            stats.jacobian_evals += 1;
+            w.j_valid = true;
+            w.j_fresh = true;
+            w.lu = None;
+        }
+        if w.lu.as_ref().is_none_or(|(hl, _)| *hl != h) {
+            let m = DMatrix::<f64>::identity(n, n) - &w.j * (h * GAMMA);
+            w.lu = Some((h, m.lu()));
+            stats.lu_decompositions += 1;
+        }
+        let Some((_, lu)) = w.lu.take() else {
+            return None;
+        };
+        let tol: Vec<f64> = (0..n).map(|i| self.atol * sys.tolerance_scale(i)).collect();
+        let scale = |v: &DVector<f64>, i: usize| tol[i] + self.rtol * v[i].abs();
         // Stage solves: Z = base + hγ f(ts, Z); K = f(ts, Z).
         let mut solve_stage = |base: &DVector<f64>,
                                ts: f64,
@@ -197,7 +273,7 @@ impl Sdirk2 {
             let raw = (&k2 - &k1) * (h * GAMMA);
             let err = lu.solve(&raw).unwrap_or(raw);
             let norm = ((0..n)
-                .map(|i| (err[i] / (self.atol + self.rtol * y[i].abs().max(y1[i].abs()))).powi(2))
+                .map(|i| (err[i] / (tol[i] + self.rtol * y[i].abs().max(y1[i].abs()))).powi(2))
                 .sum::<f64>()
                 / n as f64)
                 .sqrt();
@@ -207,6 +283,8 @@ impl Sdirk2 {
             None
         };
         (w.z, w.f, w.k1, w.k2) = (z, f, k1, k2);
+        w.lu = Some((h, lu));
+        w.j_fresh = false;
         result
     }
 
@@ -221,18 +299,39 @@ impl Sdirk2 {
         h: &mut f64,
         stats: &mut Stats,
     ) -> Result<(), IntegratorError> {
-        let n = sys.dim();
-        let mut w = Work::new(n);
+        let mut w = Workspace::new(sys.dim());
+        self.advance_with(sys, t0, y, t_end, h, stats, &mut w)
+    }
+
+    /// [`Sdirk2::advance`] keeping the Jacobian in `w` between calls.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance_with<S: OdeSystem>(
+        &self,
+        sys: &S,
+        t0: f64,
+        y: &mut DVector<f64>,
+        t_end: f64,
+        h: &mut f64,
+        stats: &mut Stats,
+        w: &mut Workspace,
+    ) -> Result<(), IntegratorError> {
         let mut t = t0;
         let span = t_end - t0;
         if span <= 0.0 {
             return Ok(());
         }
-        let mut hh = h.clamp(self.h_min, span);
+        let mut hh = h.max(self.h_min).min(span);
         while t < t_end {
             let last = t + hh >= t_end - 1e-12 * span.max(1e-300);
             let step = if last { t_end - t } else { hh };
-            match self.step_with(sys, t, y, step, stats, &mut w) {
+            let stale = !w.j_fresh && w.j_valid;
+            let iterations = stats.newton_iterations;
+            let result = self.step_with(sys, t, y, step, stats, w);
+            if stats.newton_iterations - iterations > 2 * SLOW_NEWTON {
+                // Newton slowed down: refresh the Jacobian for the next step.
+                w.invalidate();
+            }
+            match result {
                 Some((y1, err)) if err <= 1.0 => {
                     if let Some(index) = y1.iter().position(|v| !v.is_finite()) {
                         return Err(IntegratorError::NonFinite { t: t + step, index });
@@ -253,8 +352,13 @@ impl Sdirk2 {
                     stats.rejected += 1;
                     hh = step * (0.9 * err.powf(-0.5)).clamp(0.2, 0.9);
                 }
+                None if stale => {
+                    // Retry the same step with a fresh Jacobian.
+                    w.invalidate();
+                }
                 None => {
                     stats.rejected += 1;
+                    w.invalidate();
                     hh = step * 0.25;
                 }
             }
@@ -322,6 +426,41 @@ mod tests {
             assert!(
                 (order - 2.0).abs() < 0.1,
                 "observed order {order} ({errs:?})"
+            );
+        }
+    }
+
+    #[test]
+    fn second_order_on_a_stiff_problem() {
+        // Prothero–Robinson with λ = −1e6 on fixed steps 1e-2 … 1.25e-3 (|hλ| ≫ 1).
+        // A stiffly accurate method of stage order 1 has the global error
+        // O(h²/(h|λ|)) = O(h/|λ|) here (Hairer & Wanner II, §IV.15, order reduction):
+        // first order in h, but divided by |λ| — far below the non-stiff O(h²) error.
+        let s = Sdirk2::default();
+        let mut errs = Vec::new();
+        for k in 0..4 {
+            let n = 100 * (1 << k);
+            let h = 1.0 / n as f64;
+            let mut y = DVector::from_vec(vec![0.0]);
+            let mut st = Stats::default();
+            for i in 0..n {
+                y = s.step(&Pr(-1e6), i as f64 * h, &y, h, &mut st).unwrap().0;
+            }
+            errs.push(((y[0] - 1f64.sin()).abs(), h));
+        }
+        for w in errs.windows(2) {
+            let order = (w[0].0 / w[1].0).log2();
+            assert!(
+                (order - 1.0).abs() < 0.1,
+                "observed order {order} ({errs:?})"
+            );
+        }
+        for (e, h) in errs {
+            // e ≤ h/|λ| (the constant is ≈ 0.3).
+            assert!(e <= h / 1e6, "{e} at h = {h}");
+            assert!(
+                e < 0.01 * h * h,
+                "the stiff error must be far below h² ({e}, h = {h})"
             );
         }
     }

@@ -1,22 +1,40 @@
 //! The lumped hydraulic rotary vane actuator (SPEC §4). One module per component, its
-//! parameters beside its equations; the integrator is a separate, generic piece.
+//! parameters beside its equations; the circuit assembles them and exposes its
+//! right-hand side and state layout; the integrator is a separate, generic piece.
 //!
-//! Done so far (issue 3 in progress): the oil ([`Fluid`]), orifices ([`Orifice`]), gap
-//! leakage ([`gap_flow`]), the rotor geometry with its drive torque, chamber volumes and
-//! leakage paths ([`RotorGeometry`]), port C ([`PortCGeometry`]) and the stiff
-//! integrator ([`Sdirk2`]). Not yet: the circuit (chambers, conduits, valves) and the
-//! stand-alone run.
+//! * [`Fluid`] — density, ASTM D341 viscosity, effective bulk modulus, vapour pressure;
+//! * [`Orifice`] — turbulent orifice with a laminar region (finite Jacobian at Δp = 0);
+//! * [`gap_flow`] — Poiseuille + Couette leakage; [`RotorGeometry`] — K_T, volumes,
+//!   vane and shoe leakage; [`PortCGeometry`] — port C open area and dead band;
+//! * [`Conduit`] — laminar pipe with inertance; [`DirectionalValve`] — the
+//!   3-position valve with its lag; [`PilotCheckValve`] — the check valve in line B;
+//! * [`RotorDynamics`] — the rotor's equation of motion for stand-alone runs;
+//! * [`Circuit`] — everything connected, with [`Layout`] of its states;
+//! * [`Sdirk2`] — the L-stable stiff integrator.
 
+mod check_valve;
+mod circuit;
+mod conduit;
 mod fluid;
 mod integrator;
 mod leakage;
 mod orifice;
 mod port_c;
 mod rotor;
+mod rotor_dynamics;
+mod valve;
 
+pub use check_valve::{PilotCheckValve, smoothstep};
+pub use circuit::{
+    Circuit, CircuitOutput, CircuitParams, FLOW_SCALE_M3_S, Flows, Layout, PRESSURE_SCALE_PA,
+    VolumeBalance,
+};
+pub use conduit::Conduit;
 pub use fluid::Fluid;
-pub use integrator::{IntegratorError, OdeSystem, Sdirk2, Stats};
+pub use integrator::{IntegratorError, OdeSystem, Sdirk2, Stats, Workspace, difference_jacobian};
 pub use leakage::gap_flow;
 pub use orifice::Orifice;
 pub use port_c::{PortCGeometry, segment_area};
 pub use rotor::{Leakage, RotorGeometry};
+pub use rotor_dynamics::RotorDynamics;
+pub use valve::{DirectionalValve, Mode, ValveAreas};

@@ -4,10 +4,14 @@
 
 mod atomic;
 mod check_rrd;
+mod csv;
 pub mod golden;
+mod run_rrd;
 
 pub use atomic::{Staged, write_atomic};
 pub use check_rrd::{FACE_HALF_LENGTH_MM, SWING_TIMELINE, record_check, swing_tick};
+pub use csv::{RUN_COLUMNS, run_csv};
+pub use run_rrd::{SIM_TIME, STEP, record_run, record_run_file};
 
 use std::path::Path;
 

@@ -1,11 +1,13 @@
-//! Input files → checked domain types: profiles now, scenes later (SPEC §8).
+//! Input files → checked domain types: sprag profiles and scenes (SPEC §8).
 //!
 //! Parsing goes raw serde structs (`deny_unknown_fields`) → validated types, and every
 //! error names the file, the key path or line, and what is wrong.
 
 pub mod json;
 mod profile;
+mod run_scene;
 
 pub use profile::{
     MAX_VERTICES, Profile, ProfileForm, load_profile, parse_csv, parse_profile_json,
 };
+pub use run_scene::{MAX_OUTPUT_ROWS, Scene, apply_set, load_scene};

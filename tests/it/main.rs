@@ -5,5 +5,6 @@ mod cli;
 mod closed_forms;
 mod common;
 mod golden;
+mod hydraulics;
 mod invariances;
 mod recording;

@@ -1,0 +1,124 @@
+//! `vvl run SCENE`.
+
+use std::io::IsTerminal as _;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use vvl::coupling::{Summary, run, summarise};
+use vvl::record::{run_csv, write_atomic};
+use vvl::scene::load_scene;
+
+use super::{EXIT_OK, EXIT_RUNTIME};
+
+/// Arguments of `vvl run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scene file (JSON, SPEC §8).
+    scene: PathBuf,
+    /// Override a scene value: `dotted.key=value` (JSON value, or a string); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Print the summary JSON on stdout (instead of the text summary).
+    #[arg(long)]
+    json: bool,
+    /// Write the summary JSON to FILE (atomically).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Write the time series CSV to FILE (atomically).
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Write a Rerun recording (.rrd) to FILE.
+    #[arg(long, value_name = "FILE")]
+    rrd: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
+    let scene = load_scene(&a.scene, &a.sets)?;
+    let setup = &scene.setup;
+    let bar = ProgressBar::with_draw_target(
+        Some((setup.t_end * 1e3).round() as u64),
+        ProgressDrawTarget::hidden(),
+    );
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {msg} [{bar:40}] {pos}/{len} ms simulated ({elapsed})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message(setup.name.clone());
+    let show = !a.quiet && std::io::stderr().is_terminal();
+    let started = Instant::now();
+    let mut shown = false;
+    let output = run(setup, &mut |t| {
+        if show && !shown && started.elapsed() > Duration::from_secs(1) {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+            shown = true;
+        }
+        bar.set_position((t * 1e3) as u64);
+    });
+    bar.finish_and_clear();
+    let summary = summarise(setup, &output);
+    let json = serde_json::to_string_pretty(&summary).context("serialising the summary")? + "\n";
+    // Outputs first, so that a diverged run still leaves complete files.
+    if let Some(path) = &a.csv {
+        write_atomic(path, run_csv(&output.samples).as_bytes())?;
+    }
+    if let Some(path) = &a.rrd {
+        vvl::record::record_run_file(path, &scene, &output, &summary)?;
+    }
+    if let Some(path) = &a.out {
+        write_atomic(path, json.as_bytes())?;
+    }
+    if a.json {
+        print!("{json}");
+    } else {
+        print_summary(&summary, started.elapsed());
+    }
+    if let Some(d) = &output.divergence {
+        eprintln!("error: {d}");
+        return Ok(EXIT_RUNTIME);
+    }
+    Ok(EXIT_OK)
+}
+
+fn print_summary(s: &Summary, wall: Duration) {
+    println!(
+        "{}: {} to t = {} s ({} load model)",
+        s.scene, s.status, s.t_end_s, s.load_model
+    );
+    for w in &s.switches {
+        let resp = w
+            .response_s
+            .map_or("not reached".to_string(), |r| format!("{r:.3} s"));
+        println!(
+            "  {:>6.3} s  {:>6} → {:<6}  response {:<12} final {:7.2}° (target {:.1}°), lift {:.2} mm, setback {:.2}° over {} open events",
+            w.t_command_s,
+            w.from,
+            w.to,
+            resp,
+            w.final_deg,
+            w.target_deg,
+            w.lift_held_mm,
+            w.max_setback_deg,
+            w.open_events
+        );
+    }
+    println!(
+        "  peak pressure {:.3} MPa, min {:.4} MPa, cavitation {:.4} s, check valve closures {}",
+        s.peak_pressure_mpa, s.min_pressure_mpa, s.cavitation_s, s.check_valve_closures
+    );
+    println!(
+        "  volume balance residual {:.2e} (relative), integrator {} steps ({} rejected), wall {:.3} s",
+        s.volume_residual_relative,
+        s.integrator.stats.steps,
+        s.integrator.stats.rejected,
+        wall.as_secs_f64()
+    );
+}

@@ -1,0 +1,204 @@
+//! The run summary (SPEC §9): switches with their response, peak pressures, cavitation,
+//! check valve closures, volume balance, solver statistics.
+//!
+//! `response_s` of a switch is the time from its command until the swing angle is within
+//! ±`response_band` of the target and stays there up to the next command (or the end),
+//! evaluated on the output grid; `null` with `reached = false` if it never settles.
+
+use serde::Serialize;
+
+use super::standalone::{Divergence, Event, RunOutput, RunSetup, Sample};
+use crate::hydraulics::{Stats, VolumeBalance};
+
+/// One commanded switch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SwitchReport {
+    /// Mode before the command.
+    pub from: &'static str,
+    /// Commanded mode.
+    pub to: &'static str,
+    /// Command time (s).
+    pub t_command_s: f64,
+    /// Response time (s) or null.
+    pub response_s: Option<f64>,
+    /// Whether the target was reached and held.
+    pub reached: bool,
+    /// Target angle (deg).
+    pub target_deg: f64,
+    /// Swing angle at the end of the switch's window (deg).
+    pub final_deg: f64,
+    /// Nominal lift level held at the end of the window (mm).
+    pub lift_held_mm: f64,
+    /// Towards higher lift (against the load)?
+    pub towards_higher_lift: bool,
+    /// Valve-open events between the command and the response.
+    pub open_events: usize,
+    /// Largest motion away from the target within one valve-open event before the
+    /// response (deg): how well the rotor holds.
+    pub max_setback_deg: f64,
+}
+
+/// Solver statistics and settings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IntegratorReport {
+    /// Method name.
+    pub method: &'static str,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Counters.
+    #[serde(flatten)]
+    pub stats: Stats,
+}
+
+/// The summary JSON.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Load model.
+    pub load_model: &'static str,
+    /// `completed` or `diverged`.
+    pub status: &'static str,
+    /// The divergence, if any.
+    pub diagnosis: Option<Divergence>,
+    /// Simulated time reached (s).
+    pub t_end_s: f64,
+    /// Every commanded switch.
+    pub switches: Vec<SwitchReport>,
+    /// Highest chamber pressure (MPa gauge).
+    pub peak_pressure_mpa: f64,
+    /// Highest pressure of each chamber a1, a2, b1, b2 (MPa gauge).
+    pub peak_pressures_mpa: [f64; 4],
+    /// Lowest chamber pressure (MPa gauge).
+    pub min_pressure_mpa: f64,
+    /// Time with a chamber in the cavitation band (s, on the output grid).
+    pub cavitation_s: f64,
+    /// Times the check valve closed (opening falling through 0.5).
+    pub check_valve_closures: usize,
+    /// Oil volume balance.
+    pub volume_balance: VolumeBalance,
+    /// Relative residual of the balance.
+    pub volume_residual_relative: f64,
+    /// Final swing angle (deg).
+    pub final_swing_deg: f64,
+    /// Solver.
+    pub integrator: IntegratorReport,
+    /// Events.
+    pub events: Vec<Event>,
+}
+
+fn mpa(p: f64) -> f64 {
+    p * 1e-6
+}
+
+/// Builds the summary of a run.
+pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
+    let s = &out.samples;
+    let t_reached = s.last().map_or(0.0, |x| x.t);
+    let mut switches = Vec::new();
+    let mut from = setup.initial_mode;
+    for (i, c) in setup.schedule.iter().enumerate() {
+        if c.t_s > t_reached {
+            break;
+        }
+        let end = setup
+            .schedule
+            .get(i + 1)
+            .map_or(setup.t_end, |n| n.t_s)
+            .min(t_reached);
+        switches.push(switch(setup, s, from.name(), c.mode, c.t_s, end));
+        from = c.mode;
+    }
+    let mut peaks = [f64::NEG_INFINITY; 4];
+    let mut min_p = f64::INFINITY;
+    let mut cav = 0.0;
+    for w in s.windows(2) {
+        for (k, &p) in w[1].chambers.iter().enumerate() {
+            peaks[k] = peaks[k].max(p);
+            min_p = min_p.min(p);
+        }
+        if w[1].out.cavitating {
+            cav += w[1].t - w[0].t;
+        }
+    }
+    let closures = s
+        .windows(2)
+        .filter(|w| w[0].check >= 0.5 && w[1].check < 0.5)
+        .count();
+    Summary {
+        scene: setup.name.clone(),
+        load_model: "table",
+        status: if out.divergence.is_some() {
+            "diverged"
+        } else {
+            "completed"
+        },
+        diagnosis: out.divergence.clone(),
+        t_end_s: t_reached,
+        switches,
+        peak_pressure_mpa: mpa(peaks.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+        peak_pressures_mpa: peaks.map(mpa),
+        min_pressure_mpa: mpa(min_p),
+        cavitation_s: cav,
+        check_valve_closures: closures,
+        volume_balance: out.volume,
+        volume_residual_relative: out.volume.relative_residual(),
+        final_swing_deg: s.last().map_or(0.0, |x| x.theta.to_degrees()),
+        integrator: IntegratorReport {
+            method: "SDIRK2 (Alexander, L-stable)",
+            rtol: setup.integrator.rtol,
+            stats: out.stats,
+        },
+        events: out.events.clone(),
+    }
+}
+
+fn switch(
+    setup: &RunSetup,
+    s: &[Sample],
+    from: &'static str,
+    to: crate::hydraulics::Mode,
+    t0: f64,
+    end: f64,
+) -> SwitchReport {
+    let target = setup.target(to);
+    let band = setup.response_band;
+    let window: Vec<&Sample> = s.iter().filter(|x| x.t >= t0 && x.t <= end).collect();
+    let theta0 = window.first().map_or(target, |x| x.theta);
+    let last_out = window.iter().rposition(|x| (x.theta - target).abs() > band);
+    let (response, reached) = match last_out {
+        None => (Some(0.0), !window.is_empty()),
+        Some(i) if i + 1 < window.len() => (Some(window[i + 1].t - t0), true),
+        Some(_) => (None, false),
+    };
+    let t_resp = response.map_or(end, |r| t0 + r);
+    // Setback within valve-open events before the response.
+    let dir = (target - theta0).signum();
+    let (mut events, mut setback, mut start): (usize, f64, Option<f64>) = (0, 0.0, None);
+    for x in window.iter().filter(|x| x.t <= t_resp) {
+        match (x.valve_open, start) {
+            (true, None) => {
+                start = Some(x.theta);
+                events += 1;
+            }
+            (true, Some(th)) => setback = f64::max(setback, -dir * (x.theta - th)),
+            (false, _) => start = None,
+        }
+    }
+    let last = window.last().copied();
+    SwitchReport {
+        from,
+        to: to.name(),
+        t_command_s: t0,
+        response_s: response,
+        reached,
+        target_deg: target.to_degrees(),
+        final_deg: last.map_or(f64::NAN, |x| x.theta.to_degrees()),
+        lift_held_mm: last.map_or(f64::NAN, |x| {
+            setup.load.lift_level(setup.load.pivot(x.theta)) * 1e3
+        }),
+        towards_higher_lift: target < theta0,
+        open_events: events,
+        max_setback_deg: setback.to_degrees(),
+    }
+}

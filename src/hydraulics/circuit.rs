@@ -1,0 +1,458 @@
+//! The hydraulic circuit: supply, 3-position valve, lines, pilot-operated check valve,
+//! the four chambers with their conduits and leakage paths, port C (SPEC §4).
+//!
+//! ```text
+//!  supply p_s ─[R_pump]─ P ─┬─[P→A]─ line A ─[port A]──────────── a1 ═conduit═ a2 ─┐
+//!                           │          └─[A→T]─ tank                              [port C(θ)]
+//!                           └─[P→B]─ line B ─[check valve, pilot A]─ b1 ═conduit═ b2 ─┤
+//!                                      └─[B→T]─ tank          line C ─[C→T]─ tank ──┘
+//! ```
+//! plus leakage a1→b1, a2→b2 (vanes) and a1→b2, a2→b1 (shoes).
+//!
+//! **Continuity** (eq 3) for each chamber and line volume `i`, with net inflow
+//! `N_i = Σ Q_in − Σ Q_out − V̇_i(θ')` (`V̇_a = K_V·θ'`, `V̇_b = −K_V·θ'`):
+//! `dp_i/dt = K_eff(p_i)/V_i(θ) · σ_i·N_i`.
+//!
+//! **Cavitation**: `σ_i = 1` when `N_i ≥ 0`, else `S((p_i − p_v)/δ_cav)` with the C¹
+//! smoothstep `S`: a chamber being emptied cannot fall below the vapour pressure `p_v`;
+//! the part `(1 − σ_i)·N_i` of the net flow opens a vapour/air cavity instead of
+//! compressing oil. Simplification (stated): the cavity volume is not tracked, so a
+//! cavity collapses as soon as the net flow turns positive.
+//!
+//! **Volume bookkeeping**: quadrature states integrate the supply inflow, the tank
+//! outflow, the compressed volume `Σ σ_i N_i·(…)` and the cavity volume; the geometric
+//! volume of the four chambers is constant (`V_a + V_b` does not depend on θ), so
+//! `V_supply − V_tank = V_compression + V_cavity + ΔV_geometric` must hold to rounding
+//! if every internal flow leaves one volume and enters another.
+//!
+//! Pressures are gauge (Pa); the fluid's bulk modulus is evaluated at `p + p_atm`.
+//!
+//! ## State layout
+//! [`Layout`] places the circuit's states from an offset `base` (the stand-alone run
+//! puts θ, θ' before them):
+//!
+//! | index | state | unit |
+//! |---|---|---|
+//! | base+0..4 | p_a1, p_a2, p_b1, p_b2 | Pa |
+//! | base+4..7 | line pressures p_A, p_B, p_C | Pa |
+//! | base+7 | spool position s | – |
+//! | base+8 | check valve opening x | – |
+//! | then, if `pump_resistance > 0` | supply line pressure p_P | Pa |
+//! | then, if `conduit_inertance` | conduit flows Q_a1→a2, Q_b1→b2 | m³/s |
+//! | last 4 | ∫Q_supply, ∫Q_tank, compressed volume, cavity volume | m³ |
+
+use super::check_valve::{PilotCheckValve, smoothstep};
+use super::conduit::Conduit;
+use super::fluid::Fluid;
+use super::orifice::Orifice;
+use super::port_c::PortCGeometry;
+use super::rotor::RotorGeometry;
+use super::valve::DirectionalValve;
+
+/// Typical magnitude of a pressure state for the error norm (Pa).
+pub const PRESSURE_SCALE_PA: f64 = 1e5;
+/// Typical magnitude of a conduit flow state for the error norm (m³/s).
+pub const FLOW_SCALE_M3_S: f64 = 1e-5;
+
+/// Circuit parameters (SI, gauge pressures).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CircuitParams {
+    /// The oil.
+    pub fluid: Fluid,
+    /// Oil temperature (°C).
+    pub oil_temperature_c: f64,
+    /// Supply pressure p_s (Pa, gauge).
+    pub supply_pressure_pa: f64,
+    /// Linear pump (supply) resistance (Pa·s/m³); 0 = ideal pressure source.
+    pub pump_resistance_pa_s_m3: f64,
+    /// Tank pressure (Pa, gauge).
+    pub tank_pressure_pa: f64,
+    /// Rotor and housing.
+    pub rotor: RotorGeometry,
+    /// Port C.
+    pub port_c: PortCGeometry,
+    /// Directional valve.
+    pub valve: DirectionalValve,
+    /// Check valve in line B.
+    pub check_valve: PilotCheckValve,
+    /// Port A passage area (m²), line A → a1.
+    pub port_a_area_m2: f64,
+    /// Orifice law of every orifice.
+    pub orifice: Orifice,
+    /// Conduits a1–a2 and b1–b2.
+    pub conduit: Conduit,
+    /// Model the conduits' inertance (flows as states).
+    pub conduit_inertance: bool,
+    /// Volumes of lines P, A, B, C (m³).
+    pub line_volume_m3: [f64; 4],
+    /// Pressure band above the vapour pressure over which a draining volume stops
+    /// compressing oil δ_cav (Pa).
+    pub cavitation_band_pa: f64,
+}
+
+/// Indices of the states (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Chamber pressures a1, a2, b1, b2.
+    pub chambers: [usize; 4],
+    /// Line pressures A, B, C.
+    pub lines: [usize; 3],
+    /// Spool position.
+    pub spool: usize,
+    /// Check valve opening.
+    pub check: usize,
+    /// Supply line pressure, when the pump has a resistance.
+    pub supply_line: Option<usize>,
+    /// Conduit flows a1→a2, b1→b2, when inertance is modelled.
+    pub conduits: Option<[usize; 2]>,
+    /// Quadratures: ∫Q_supply, ∫Q_tank, compressed volume, cavity volume.
+    pub quadratures: [usize; 4],
+    /// One past the last index.
+    pub end: usize,
+}
+
+impl Layout {
+    /// The layout for `params`, starting at `base`.
+    pub fn new(params: &CircuitParams, base: usize) -> Self {
+        let mut i = base + 9;
+        let supply_line = (params.pump_resistance_pa_s_m3 > 0.0).then(|| {
+            i += 1;
+            i - 1
+        });
+        let conduits = params.conduit_inertance.then(|| {
+            i += 2;
+            [i - 2, i - 1]
+        });
+        let quadratures = [i, i + 1, i + 2, i + 3];
+        Layout {
+            chambers: [base, base + 1, base + 2, base + 3],
+            lines: [base + 4, base + 5, base + 6],
+            spool: base + 7,
+            check: base + 8,
+            supply_line,
+            conduits,
+            quadratures,
+            end: i + 4,
+        }
+    }
+
+    /// Name of state `i` (for diagnoses), or None outside the circuit.
+    pub fn name(&self, i: usize) -> Option<&'static str> {
+        const CH: [&str; 4] = [
+            "pressure of chamber a1",
+            "pressure of chamber a2",
+            "pressure of chamber b1",
+            "pressure of chamber b2",
+        ];
+        const LN: [&str; 3] = [
+            "pressure of line A",
+            "pressure of line B",
+            "pressure of line C",
+        ];
+        const Q: [&str; 4] = [
+            "supplied volume",
+            "drained volume",
+            "compressed volume",
+            "cavity volume",
+        ];
+        if let Some(k) = self.chambers.iter().position(|&c| c == i) {
+            return Some(CH[k]);
+        }
+        if let Some(k) = self.lines.iter().position(|&c| c == i) {
+            return Some(LN[k]);
+        }
+        if let Some(k) = self.quadratures.iter().position(|&c| c == i) {
+            return Some(Q[k]);
+        }
+        if let Some(c) = self.conduits {
+            if c[0] == i {
+                return Some("flow in conduit a1-a2");
+            }
+            if c[1] == i {
+                return Some("flow in conduit b1-b2");
+            }
+        }
+        if self.supply_line == Some(i) {
+            return Some("pressure of the supply line");
+        }
+        if i == self.spool {
+            return Some("spool position");
+        }
+        if i == self.check {
+            return Some("check valve opening");
+        }
+        None
+    }
+
+    /// Typical magnitude of state `i` for the error norm (∞: left out of it).
+    pub fn tolerance_scale(&self, i: usize) -> f64 {
+        if self.quadratures.contains(&i) {
+            f64::INFINITY
+        } else if self.conduits.is_some_and(|c| c.contains(&i)) {
+            FLOW_SCALE_M3_S
+        } else if i == self.spool || i == self.check {
+            1.0
+        } else {
+            PRESSURE_SCALE_PA
+        }
+    }
+}
+
+/// Flows of one evaluation (m³/s).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Flows {
+    /// Into a1 through port A.
+    pub port_a: f64,
+    /// Into b1 through the check valve.
+    pub port_b: f64,
+    /// Out of the chambers through port C (from b2 or a2).
+    pub port_c: f64,
+    /// Total internal leakage a → b (vanes + shoes).
+    pub leakage: f64,
+    /// From the supply.
+    pub supply: f64,
+    /// To the tank.
+    pub tank: f64,
+    /// Conduit a1 → a2.
+    pub conduit_a: f64,
+    /// Conduit b1 → b2.
+    pub conduit_b: f64,
+}
+
+/// What an evaluation returns besides the derivatives.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CircuitOutput {
+    /// Drive torque on the rotor (N·m).
+    pub drive_torque: f64,
+    /// The flows.
+    pub flows: Flows,
+    /// Target opening of the check valve.
+    pub check_target: f64,
+    /// Whether any chamber is within the cavitation band.
+    pub cavitating: bool,
+}
+
+/// The circuit with its temperature-dependent properties evaluated once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Circuit {
+    /// Parameters.
+    pub params: CircuitParams,
+    /// State layout.
+    pub layout: Layout,
+    /// Density ρ (kg/m³).
+    pub rho: f64,
+    /// Kinematic viscosity ν (m²/s).
+    pub nu: f64,
+    /// Dynamic viscosity μ (Pa·s).
+    pub mu: f64,
+    /// Vapour pressure, gauge (Pa).
+    pub p_vapour: f64,
+}
+
+impl Circuit {
+    /// Builds the circuit with its states from `base`.
+    pub fn new(params: CircuitParams, base: usize) -> Self {
+        let layout = Layout::new(&params, base);
+        let f = &params.fluid;
+        let nu = f.kinematic_viscosity(params.oil_temperature_c);
+        Circuit {
+            rho: f.density_kg_m3,
+            nu,
+            mu: f.density_kg_m3 * nu,
+            p_vapour: f.vapour_pressure_pa - f.p_atm_pa,
+            layout,
+            params,
+        }
+    }
+
+    /// Initial state for a rotor resting in `mode`'s position: the spool in place, the
+    /// supplied volumes at supply pressure, the drained ones at tank pressure, the
+    /// check valve open if line B is supplied.
+    pub fn initial_state(&self, mode: super::valve::Mode, y: &mut [f64]) {
+        use super::valve::Mode;
+        let (ps, pt) = (self.params.supply_pressure_pa, self.params.tank_pressure_pa);
+        let l = &self.layout;
+        let (pa, pb) = match mode {
+            Mode::High => (pt, ps),
+            Mode::Middle => (ps, ps),
+            Mode::Low => (ps, pt),
+        };
+        for (k, &i) in l.chambers.iter().enumerate() {
+            y[i] = if k < 2 { pa } else { pb };
+        }
+        y[l.lines[0]] = pa;
+        y[l.lines[1]] = pb;
+        y[l.lines[2]] = pt;
+        y[l.spool] = mode.spool();
+        y[l.check] = if mode == Mode::Low { 0.0 } else { 1.0 };
+        if let Some(i) = l.supply_line {
+            y[i] = ps;
+        }
+        if let Some(c) = l.conduits {
+            y[c[0]] = 0.0;
+            y[c[1]] = 0.0;
+        }
+        for &q in &l.quadratures {
+            y[q] = 0.0;
+        }
+    }
+
+    fn orifice(&self, a: f64, dp: f64) -> f64 {
+        self.params.orifice.flow(a, dp, self.rho, self.nu).0
+    }
+
+    /// Right-hand side of the circuit's states for rotor angle `theta` (rad) and speed
+    /// `omega` (rad/s), spool command `spool_target`; writes `dy` at the layout's indices.
+    pub fn eval(
+        &self,
+        theta: f64,
+        omega: f64,
+        y: &[f64],
+        spool_target: f64,
+        dy: &mut [f64],
+    ) -> CircuitOutput {
+        let p = &self.params;
+        let l = &self.layout;
+        let [a1, a2, b1, b2] = l.chambers.map(|i| y[i]);
+        let [pa, pb, pc] = l.lines.map(|i| y[i]);
+        let s = y[l.spool];
+        let x = y[l.check];
+        let pt = p.tank_pressure_pa;
+
+        // Supply.
+        let pp = l.supply_line.map_or(p.supply_pressure_pa, |i| y[i]);
+        // Directional valve.
+        let va = p.valve.areas(s);
+        let q_pa = self.orifice(va.p_a, pp - pa);
+        let q_at = self.orifice(va.a_t, pa - pt);
+        let q_pb = self.orifice(va.p_b, pp - pb);
+        let q_bt = self.orifice(va.b_t, pb - pt);
+        let q_ct = self.orifice(va.c_t, pc - pt);
+        // Ports.
+        let q_a1 = self.orifice(p.port_a_area_m2, pa - a1);
+        let q_b1 = self.orifice(p.check_valve.area(x), pb - b1);
+        let (area_b2, area_a2) = p.port_c.open_area(theta);
+        let q_c_b2 = self.orifice(area_b2, b2 - pc);
+        let q_c_a2 = self.orifice(area_a2, a2 - pc);
+        // Conduits.
+        let r = p.conduit.resistance(self.mu);
+        let (q_a12, q_b12) = match l.conduits {
+            Some([ia, ib]) => {
+                let ind = p.conduit.inertance(self.rho);
+                dy[ia] = (a1 - a2 - r * y[ia]) / ind;
+                dy[ib] = (b1 - b2 - r * y[ib]) / ind;
+                (y[ia], y[ib])
+            }
+            None => ((a1 - a2) / r, (b1 - b2) / r),
+        };
+        // Leakage.
+        let leak = p.rotor.leakage([a1, a2, b1, b2], omega, self.mu);
+        let kv_w = p.rotor.k_t() * omega;
+
+        // Net inflows N_i.
+        let n_a1 = q_a1 - q_a12 - leak.a1_b1 - leak.a1_b2 - kv_w;
+        let n_a2 = q_a12 - q_c_a2 - leak.a2_b2 - leak.a2_b1 - kv_w;
+        let n_b1 = q_b1 - q_b12 + leak.a1_b1 + leak.a2_b1 + kv_w;
+        let n_b2 = q_b12 - q_c_b2 + leak.a2_b2 + leak.a1_b2 + kv_w;
+        let n_la = q_pa - q_at - q_a1;
+        let n_lb = q_pb - q_bt - q_b1;
+        let n_lc = q_c_a2 + q_c_b2 - q_ct;
+        let (va_ch, vb_ch) = p.rotor.volumes(theta);
+        let [vp, vla, vlb, vlc] = p.line_volume_m3;
+
+        let mut compressed = 0.0;
+        let mut cavity = 0.0;
+        let mut cavitating = false;
+        let mut volume = |i: usize, pr: f64, v: f64, n: f64, dy: &mut [f64]| {
+            let sigma = if n >= 0.0 {
+                1.0
+            } else {
+                smoothstep((pr - self.p_vapour) / p.cavitation_band_pa)
+            };
+            if pr < self.p_vapour + p.cavitation_band_pa && i < l.chambers[0] + 4 {
+                cavitating = true;
+            }
+            let k = p.fluid.effective_bulk_modulus(pr + p.fluid.p_atm_pa);
+            dy[i] = k / v * sigma * n;
+            compressed += sigma * n;
+            cavity += (1.0 - sigma) * n;
+        };
+        volume(l.chambers[0], a1, va_ch, n_a1, dy);
+        volume(l.chambers[1], a2, va_ch, n_a2, dy);
+        volume(l.chambers[2], b1, vb_ch, n_b1, dy);
+        volume(l.chambers[3], b2, vb_ch, n_b2, dy);
+        volume(l.lines[0], pa, vla, n_la, dy);
+        volume(l.lines[1], pb, vlb, n_lb, dy);
+        volume(l.lines[2], pc, vlc, n_lc, dy);
+        let q_supply = match l.supply_line {
+            Some(i) => {
+                let q_src = (p.supply_pressure_pa - pp) / p.pump_resistance_pa_s_m3;
+                volume(i, pp, vp, q_src - q_pa - q_pb, dy);
+                q_src
+            }
+            None => q_pa + q_pb,
+        };
+        let q_tank = q_at + q_bt + q_ct;
+
+        dy[l.spool] = p.valve.spool_rate(s, spool_target);
+        let check_target = p.check_valve.target_opening(pb, b1, pa);
+        dy[l.check] = p.check_valve.opening_rate(x, check_target);
+        let [iq_s, iq_t, iq_c, iq_v] = l.quadratures;
+        dy[iq_s] = q_supply;
+        dy[iq_t] = q_tank;
+        dy[iq_c] = compressed;
+        dy[iq_v] = cavity;
+
+        CircuitOutput {
+            drive_torque: p.rotor.drive_torque(a1, a2, b1, b2),
+            flows: Flows {
+                port_a: q_a1,
+                port_b: q_b1,
+                port_c: q_c_a2 + q_c_b2,
+                leakage: leak.a1_b1 + leak.a2_b2 + leak.a1_b2 + leak.a2_b1,
+                supply: q_supply,
+                tank: q_tank,
+                conduit_a: q_a12,
+                conduit_b: q_b12,
+            },
+            check_target,
+            cavitating,
+        }
+    }
+
+    /// Volume balance of a state `y` whose quadratures started at 0.
+    pub fn volume_balance(&self, y: &[f64]) -> VolumeBalance {
+        let [supply, tank, compressed, cavity] = self.layout.quadratures.map(|i| y[i]);
+        VolumeBalance {
+            supply_m3: supply,
+            tank_m3: tank,
+            compressed_m3: compressed,
+            cavity_m3: cavity,
+            residual_m3: supply - tank - compressed - cavity,
+        }
+    }
+}
+
+/// The oil volume balance over a run (m³): what came from the supply, went to the tank,
+/// was compressed in the volumes and opened as cavities. The chambers' geometric volume
+/// is constant, so `residual = supply − tank − compressed − cavity` is rounding only.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct VolumeBalance {
+    /// ∫ Q_supply dt.
+    pub supply_m3: f64,
+    /// ∫ Q_tank dt.
+    pub tank_m3: f64,
+    /// ∫ Σ (V_i/K_i)·dp_i/dt dt.
+    pub compressed_m3: f64,
+    /// ∫ Σ (1 − σ_i)·N_i dt (cavities opened, negative).
+    pub cavity_m3: f64,
+    /// The residual.
+    pub residual_m3: f64,
+}
+
+impl VolumeBalance {
+    /// Residual relative to the oil that passed through (supply + tank).
+    pub fn relative_residual(&self) -> f64 {
+        self.residual_m3.abs() / (self.supply_m3.abs() + self.tank_m3.abs()).max(f64::MIN_POSITIVE)
+    }
+}

@@ -1,0 +1,483 @@
+//! The hydraulic actuator model against closed forms, conservation, and the paper's
+//! figures (SPEC §4, §6, §7), through the library API on the reference scene.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{DMatrix, DVector};
+use vvl::coupling::{RunOutput, Summary, run, summarise};
+use vvl::hydraulics::{Fluid, OdeSystem, Orifice, Sdirk2, Stats};
+use vvl::scene::{Scene, load_scene};
+
+use crate::common::{repo, rerun_python};
+
+pub fn reference() -> PathBuf {
+    repo().join("scenes/reference.json")
+}
+
+pub fn scene(sets: &[&str]) -> Scene {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    load_scene(&reference(), &sets).expect("reference scene")
+}
+
+pub fn simulate(sets: &[&str]) -> (Scene, RunOutput, Summary) {
+    let sc = scene(sets);
+    let out = run(&sc.setup, &mut |_| {});
+    let summary = summarise(&sc.setup, &out);
+    (sc, out, summary)
+}
+
+#[test]
+fn static_drive_torque_is_kt_times_pressure_difference() {
+    let sc = scene(&[]);
+    let r = &sc.setup.circuit.rotor;
+    // K_T = L (r_o² − r_i²)/2 for Table 1: 19 mm, 14 mm, 7 mm.
+    let kt = 0.5 * 19e-3 * (14e-3f64.powi(2) - 7e-3f64.powi(2));
+    assert!((r.k_t() - kt).abs() < 1e-15);
+    let t = r.drive_torque(0.1e6, 0.1e6, 0.0, 0.0);
+    assert!((0.25..=0.28).contains(&t), "{t} N·m at 0.1 MPa");
+    assert!((t - 2.0 * kt * 0.1e6).abs() < 1e-12);
+}
+
+/// A fixed volume filled through an orifice from a constant pressure, air-free oil
+/// (constant K): with `u = √(p_s − p)`, `du/dt = −K·C/(2V)`, so
+/// `p(t) = p_s − (√p_s − K·C·t/(2V))²` with `C = C_d·A·√(2/ρ)` (turbulent law).
+struct BuildUp {
+    fluid: Fluid,
+    orifice: Orifice,
+    area: f64,
+    volume: f64,
+    supply: f64,
+    nu: f64,
+}
+
+impl OdeSystem for BuildUp {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&self, _t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+        let k = self
+            .fluid
+            .effective_bulk_modulus(y[0] + self.fluid.p_atm_pa);
+        let (q, _) = self.orifice.flow(
+            self.area,
+            self.supply - y[0],
+            self.fluid.density_kg_m3,
+            self.nu,
+        );
+        dy[0] = k / self.volume * q;
+    }
+    fn jacobian(&self, t: f64, y: &DVector<f64>, j: &mut DMatrix<f64>) {
+        let mut f0 = DVector::zeros(1);
+        self.rhs(t, y, &mut f0);
+        vvl::hydraulics::difference_jacobian(self, t, y, &f0, j);
+    }
+    fn tolerance_scale(&self, _i: usize) -> f64 {
+        1e5
+    }
+}
+
+#[test]
+fn chamber_pressure_builds_up_against_a_fixed_volume() {
+    let fluid = Fluid {
+        air_fraction: 0.0,
+        ..Fluid::default()
+    };
+    let sys = BuildUp {
+        fluid,
+        orifice: Orifice::default(),
+        area: std::f64::consts::PI * 0.25 * 0.2e-3f64.powi(2), // 0.2 mm
+        volume: 1e-6,
+        supply: 0.2e6,
+        nu: fluid.kinematic_viscosity(90.0),
+    };
+    let c = sys.orifice.cd * sys.area * (2.0 / fluid.density_kg_m3).sqrt();
+    let k = fluid.bulk_modulus_pa;
+    let t_full = 2.0 * sys.volume * sys.supply.sqrt() / (k * c);
+    let integ = Sdirk2 {
+        rtol: 1e-9,
+        atol: 1e-9,
+        ..Sdirk2::default()
+    };
+    let mut y = DVector::from_vec(vec![0.0]);
+    let (mut t, mut h, mut st) = (0.0, 1e-9, Stats::default());
+    for frac in [0.2, 0.4, 0.6, 0.8] {
+        let t1 = frac * t_full;
+        integ.advance(&sys, t, &mut y, t1, &mut h, &mut st).unwrap();
+        t = t1;
+        let exact = sys.supply - (sys.supply.sqrt() - k * c * t / (2.0 * sys.volume)).powi(2);
+        assert!(
+            (y[0] - exact).abs() < 1e-4 * sys.supply,
+            "t = {t:e}: {} vs {exact} Pa",
+            y[0]
+        );
+    }
+}
+
+#[test]
+fn oil_volume_is_conserved_over_the_full_switching_run() {
+    let (_, out, s) = simulate(&[]);
+    let v = out.volume;
+    assert!(v.supply_m3 > 1e-6, "oil was supplied: {v:?}");
+    assert!(
+        s.volume_residual_relative < 1e-9,
+        "supply − tank − compressed − cavity = {:e} m³ ({:e} relative)",
+        v.residual_m3,
+        s.volume_residual_relative
+    );
+}
+
+#[test]
+fn compressed_volume_matches_the_pressure_history() {
+    // Independent of the bookkeeping: Σ ∫ V_i/K(p_i) dp_i along the sampled pressures
+    // (trapezoid, fine output grid) equals the integrated compression term.
+    let (sc, out, _) = simulate(&[
+        "sim.t_end_s=0.25",
+        "sim.output_step_s=2e-6",
+        "sim.rtol=1e-6",
+    ]);
+    let c = &sc.setup.circuit;
+    let f = &c.fluid;
+    let vol = |x: &vvl::coupling::Sample| {
+        let (va, vb) = c.rotor.volumes(x.theta);
+        [
+            va,
+            va,
+            vb,
+            vb,
+            c.line_volume_m3[1],
+            c.line_volume_m3[2],
+            c.line_volume_m3[3],
+        ]
+    };
+    let pres = |x: &vvl::coupling::Sample| {
+        [
+            x.chambers[0],
+            x.chambers[1],
+            x.chambers[2],
+            x.chambers[3],
+            x.lines[0],
+            x.lines[1],
+            x.lines[2],
+        ]
+    };
+    let (mut sum, mut scale) = (0.0, 0.0);
+    for w in out.samples.windows(2) {
+        let (v0, v1, p0, p1) = (vol(&w[0]), vol(&w[1]), pres(&w[0]), pres(&w[1]));
+        for i in 0..7 {
+            let g0 = v0[i] / f.effective_bulk_modulus(p0[i] + f.p_atm_pa);
+            let g1 = v1[i] / f.effective_bulk_modulus(p1[i] + f.p_atm_pa);
+            let d = 0.5 * (g0 + g1) * (p1[i] - p0[i]);
+            sum += d;
+            scale += d.abs();
+        }
+    }
+    let q = out.volume.compressed_m3;
+    assert!(
+        (sum - q).abs() < 2e-3 * scale,
+        "trapezoid {sum:e} vs integrated {q:e} (scale {scale:e})"
+    );
+}
+
+fn dead_band_deg(sc: &Scene) -> f64 {
+    sc.setup.circuit.port_c.dead_band_half_width().to_degrees()
+}
+
+#[test]
+fn middle_position_self_centres_from_either_side_and_stops_in_the_dead_band() {
+    // Hydraulics alone (no load): the vane closes port C behind it and stops at the edge
+    // of the dead band, from either side. Without Coulomb friction it gets there (to
+    // 0.01°); with the reference friction it stops where the drive torque through the
+    // nearly closed port has fallen to the friction torque, short of the edge.
+    for (friction, tol_deg) in [("0", 0.01), ("0.02", 1.0)] {
+        for from in ["low", "high"] {
+            let (sc, out, _) = simulate(&[
+                "load.table.force_max_n=0",
+                "load.table.force_min_n=0",
+                &format!("hydraulics.rotor.coulomb_friction_nm={friction}"),
+                &format!("control.initial_mode=\"{from}\""),
+                "control.schedule=[{\"t_s\": 0.01, \"mode\": \"middle\"}]",
+                "sim.t_end_s=1.5",
+            ]);
+            let last = out.samples.last().unwrap();
+            let off = (last.theta.to_degrees() - 52.5).abs();
+            let db = dead_band_deg(&sc);
+            assert!(
+                off <= db + tol_deg,
+                "from {from}, friction {friction} N·m: stopped {off:.4}° from port C, dead band ±{db:.4}°"
+            );
+            // It came from its own side and stopped there (no overshoot through port C).
+            let side = if from == "low" { 1.0 } else { -1.0 };
+            assert!(side * (last.theta.to_degrees() - 52.5) > 0.0);
+            // Without friction it still creeps towards the edge (the port area → 0).
+            assert!(
+                last.omega.abs() < 1e-2,
+                "still moving at {} rad/s",
+                last.omega
+            );
+        }
+    }
+    // With the table load the middle lock's restoring arm pulls it on to the flush angle.
+    let (_, _, s) = simulate(&[]);
+    for w in s.switches.iter().filter(|w| w.to == "middle") {
+        assert!((w.final_deg - 52.5).abs() < 0.1, "{w:?}");
+    }
+}
+
+#[test]
+fn check_valve_holds_the_rotor_against_a_reverse_load_above_supply() {
+    // High position (B supplied, A drained) at 30°, a constant load pushing towards low
+    // lift larger than the drive torque (0.56 N·m at 0.2 MPa), for one valve event
+    // (20 ms at 2000 rpm): b1 rises above supply, the check valve closes, and only the
+    // vane and shoe leakage lets the rotor creep.
+    let common = [
+        "control.initial_mode=\"high\"",
+        "control.initial_swing_deg=30",
+        "control.schedule=[]",
+        "load.table.force_max_n=1000",
+        "load.table.force_min_n=1000",
+        "sim.t_end_s=0.02",
+    ];
+    let (sc, out, s) = simulate(&common);
+    let c = &sc.setup.circuit;
+    let ps = c.supply_pressure_pa;
+    let last = out.samples.last().unwrap();
+    assert!(
+        last.torque_load > 2.0 * c.rotor.k_t() * ps,
+        "load {} N·m must exceed the drive",
+        last.torque_load
+    );
+    assert!(
+        s.peak_pressures_mpa[2] * 1e6 > ps * 1.5,
+        "b1 peak {} MPa",
+        s.peak_pressures_mpa[2]
+    );
+    assert!(last.check < 0.01, "check valve opening {}", last.check);
+    let moved = last.theta.to_degrees() - 30.0;
+    // 25 µm clearances: about 0.7° of the creep is leakage (checked below), the rest
+    // the compression of the entrained air while b1 rises.
+    assert!(
+        moved.abs() < 2.0,
+        "held: moved {moved:.3}° in one valve event"
+    );
+    // The creep is the leakage: the b side loses oil only across the vanes and shoes,
+    // so θ' = −Q_leak(a→b)/(2 K_T) once the pressures have settled.
+    let predicted = -last.out.flows.leakage / (2.0 * c.rotor.k_t());
+    assert!(
+        (last.omega - predicted).abs() < 0.15 * predicted.abs(),
+        "creep {} rad/s vs leakage {} rad/s",
+        last.omega,
+        predicted
+    );
+    // Contrast: a check valve that stays half open lets the load drive the rotor away.
+    let mut leaky: Vec<&str> = common.to_vec();
+    leaky.push("hydraulics.check_valve.closed_leak_fraction=0.5");
+    let (_, out2, _) = simulate(&leaky);
+    let moved2 = out2.samples.last().unwrap().theta.to_degrees() - 30.0;
+    assert!(
+        moved2 > 5.0 * moved.abs().max(0.1),
+        "leaky valve moved only {moved2:.3}°"
+    );
+}
+
+#[test]
+fn check_valve_opens_when_piloted() {
+    // Low position: line A pilots the valve open, so the b oil can leave through line B.
+    let (_, out, s) = simulate(&[
+        "control.initial_mode=\"high\"",
+        "control.schedule=[{\"t_s\": 0.01, \"mode\": \"low\"}]",
+        "load.table.force_max_n=0",
+        "load.table.force_min_n=0",
+        "sim.t_end_s=0.6",
+    ]);
+    let max_open_flow_out = out
+        .samples
+        .iter()
+        .filter(|x| x.t > 0.05 && x.check > 0.5)
+        .map(|x| -x.out.flows.port_b)
+        .fold(0.0, f64::max);
+    assert!(
+        max_open_flow_out > 1e-6,
+        "reverse flow through the piloted valve: {max_open_flow_out:e} m³/s"
+    );
+    assert!(s.switches[0].reached, "{:?}", s.switches[0]);
+}
+
+fn swing(out: &RunOutput) -> Vec<(f64, f64)> {
+    out.samples
+        .iter()
+        .map(|x| (x.t, x.theta.to_degrees()))
+        .collect()
+}
+
+fn max_diff_on_common_times(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
+    let mut j = 0;
+    let mut d: f64 = 0.0;
+    for &(t, th) in a {
+        while j < b.len() && b[j].0 < t - 1e-9 {
+            j += 1;
+        }
+        if j < b.len() && (b[j].0 - t).abs() < 1e-9 {
+            d = d.max((b[j].1 - th).abs());
+        }
+    }
+    d
+}
+
+#[test]
+fn reference_scene_converges_in_tolerance_and_output_step() {
+    let (_, a, _) = simulate(&[]);
+    let (_, b, _) = simulate(&["sim.rtol=1e-5"]);
+    let (_, c, _) = simulate(&["sim.output_step_s=1e-4"]);
+    let swing_range = 105.0;
+    let dab = max_diff_on_common_times(&swing(&a), &swing(&b));
+    let dac = max_diff_on_common_times(&swing(&a), &swing(&c));
+    assert!(dab < 0.005 * swing_range, "rtol 1e-4 vs 1e-5: {dab}°");
+    assert!(
+        dac < 0.005 * swing_range,
+        "output step 2.5e-4 vs 1e-4 s: {dac}°"
+    );
+}
+
+fn libvvl() -> PathBuf {
+    let bin = PathBuf::from(env!("CARGO_BIN_EXE_vvl"));
+    bin.parent().unwrap_or(Path::new(".")).join("libvvl.so")
+}
+
+#[test]
+fn scipy_radau_reference_agrees_with_the_simulator() {
+    let Some(py) = rerun_python() else { return };
+    let lib = libvvl();
+    assert!(
+        lib.exists(),
+        "{} missing: run `cargo build --release --lib` (.ci/run does)",
+        lib.display()
+    );
+    let dir = crate::common::tempdir();
+    let csv = dir.path().join("radau.csv");
+    let sets = ["sim.t_end_s=1.3"];
+    let mut cmd = std::process::Command::new(py);
+    cmd.arg(repo().join("tools/radau_reference.py"))
+        .arg(&lib)
+        .arg(reference())
+        .arg(&csv)
+        .args(["--rtol", "1e-6"]);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let o = cmd.output().expect("run python");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let reference: Vec<(f64, f64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let (a, b) = l.split_once(',').unwrap();
+            (a.parse().unwrap(), b.parse().unwrap())
+        })
+        .collect();
+    let (_, ours, _) = simulate(&sets);
+    let ours = swing(&ours);
+    assert_eq!(ours.len(), reference.len());
+    let d = max_diff_on_common_times(&ours, &reference);
+    assert!(
+        d < 0.005 * 105.0,
+        "max swing difference {d}° (0.5 % of the swing is 0.525°)"
+    );
+    eprintln!(
+        "radau: {} ; max difference {d:.2e}°",
+        String::from_utf8_lossy(&o.stdout).trim()
+    );
+}
+
+fn single_step(from: &str, to: &str) -> bool {
+    let rank = |m: &str| match m {
+        "high" => 0,
+        "middle" => 1,
+        _ => 2,
+    };
+    (rank(from) - rank(to) as i32).abs() == 1
+}
+
+#[test]
+fn single_step_responses_at_2000_rpm_and_0_2_mpa_are_0_2_to_0_45_s() {
+    let (sc, _, s) = simulate(&[]);
+    assert_eq!(sc.setup.circuit.supply_pressure_pa, 0.2e6);
+    assert!((sc.setup.load.crank_speed - 2000.0 / 60.0 * std::f64::consts::TAU).abs() < 1e-9);
+    let mut n = 0;
+    for w in s.switches.iter().filter(|w| single_step(w.from, w.to)) {
+        n += 1;
+        let r = w.response_s.unwrap_or(f64::NAN);
+        assert!(
+            w.reached && (0.2..=0.45).contains(&r),
+            "{} → {}: {w:?}",
+            w.from,
+            w.to
+        );
+    }
+    assert_eq!(n, 4, "the schedule has low→middle→high→middle→low");
+    assert!(
+        s.switches
+            .iter()
+            .any(|w| w.from == "low" && w.to == "high" && w.reached)
+    );
+}
+
+#[test]
+fn rotor_holds_during_valve_events_while_switching_towards_higher_lift() {
+    let (sc, out, s) = simulate(&[]);
+    let drive_max = 2.0 * sc.setup.circuit.rotor.k_t() * sc.setup.circuit.supply_pressure_pa;
+    for w in s.switches.iter().filter(|w| w.towards_higher_lift) {
+        assert!(w.open_events >= 3, "{w:?}");
+        assert!(
+            w.max_setback_deg < 1.5,
+            "{} → {}: set back {}° in one valve event",
+            w.from,
+            w.to,
+            w.max_setback_deg
+        );
+        // The check valve closes in every valve-open event before the response in which
+        // the load pushes back harder than the supply can drive (2·K_T·p_s), off the
+        // starting end stop.
+        let t0 = w.t_command_s;
+        let t1 = t0 + w.response_s.unwrap();
+        let start_deg = out
+            .samples
+            .iter()
+            .find(|x| x.t >= t0)
+            .unwrap()
+            .theta
+            .to_degrees();
+        let (mut pushing, mut closed) = (0, 0);
+        let mut event: Vec<&vvl::coupling::Sample> = Vec::new();
+        let mut finish = |ev: &mut Vec<&vvl::coupling::Sample>| {
+            let against = ev.iter().any(|x| {
+                x.torque_load > drive_max && (x.theta.to_degrees() - start_deg).abs() > 1.0
+            });
+            if against {
+                pushing += 1;
+                closed += usize::from(ev.iter().any(|x| x.check < 0.05));
+            }
+            ev.clear();
+        };
+        for x in out.samples.iter().filter(|x| x.t >= t0 && x.t <= t1) {
+            if x.valve_open {
+                event.push(x);
+            } else if !event.is_empty() {
+                finish(&mut event);
+            }
+        }
+        finish(&mut event);
+        assert!(
+            pushing >= 3,
+            "{} → {}: {pushing} events pushing back",
+            w.from,
+            w.to
+        );
+        assert_eq!(
+            closed, pushing,
+            "{} → {}: the check valve closed in {closed} of {pushing} events",
+            w.from, w.to
+        );
+    }
+    assert!(s.check_valve_closures >= 10, "{}", s.check_valve_closures);
+}
