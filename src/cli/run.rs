@@ -1,6 +1,6 @@
 //! `vvl run SCENE`.
 
-use std::io::IsTerminal as _;
+use std::io::{IsTerminal as _, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -76,11 +76,13 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     if let Some(path) = &a.out {
         write_atomic(path, json.as_bytes())?;
     }
-    if a.json {
-        print!("{json}");
+    // A closed stdout (`vvl run … | head`) is not an error of the run.
+    let mut stdout = std::io::stdout().lock();
+    let _ = if a.json {
+        write!(stdout, "{json}")
     } else {
-        print_summary(&summary, started.elapsed());
-    }
+        print_summary(&mut stdout, &summary, started.elapsed())
+    };
     if let Some(d) = &output.divergence {
         eprintln!("error: {d}");
         return Ok(EXIT_RUNTIME);
@@ -88,16 +90,18 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     Ok(EXIT_OK)
 }
 
-fn print_summary(s: &Summary, wall: Duration) {
-    println!(
+fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Result<()> {
+    writeln!(
+        o,
         "{}: {} to t = {} s ({} load model)",
         s.scene, s.status, s.t_end_s, s.load_model
-    );
+    )?;
     for w in &s.switches {
         let resp = w
             .response_s
             .map_or("not reached".to_string(), |r| format!("{r:.3} s"));
-        println!(
+        writeln!(
+            o,
             "  {:>6.3} s  {:>6} → {:<6}  response {:<12} final {:7.2}° (target {:.1}°), lift {:.2} mm, setback {:.2}° over {} open events",
             w.t_command_s,
             w.from,
@@ -108,17 +112,19 @@ fn print_summary(s: &Summary, wall: Duration) {
             w.lift_held_mm,
             w.max_setback_deg,
             w.open_events
-        );
+        )?;
     }
-    println!(
+    writeln!(
+        o,
         "  peak pressure {:.3} MPa, min {:.4} MPa, cavitation {:.4} s, check valve closures {}",
         s.peak_pressure_mpa, s.min_pressure_mpa, s.cavitation_s, s.check_valve_closures
-    );
-    println!(
+    )?;
+    writeln!(
+        o,
         "  volume balance residual {:.2e} (relative), integrator {} steps ({} rejected), wall {:.3} s",
         s.volume_residual_relative,
         s.integrator.stats.steps,
         s.integrator.stats.rejected,
         wall.as_secs_f64()
-    );
+    )
 }

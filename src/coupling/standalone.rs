@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use super::table_load::TableLoad;
 use crate::hydraulics::{
-    Circuit, CircuitOutput, CircuitParams, IntegratorError, Mode, OdeSystem, RotorDynamics, Sdirk2,
+    Circuit, CircuitOutput, CircuitParams, Dirk, IntegratorError, Mode, OdeSystem, RotorDynamics,
     Stats, VolumeBalance, Workspace, difference_jacobian,
 };
 
@@ -59,7 +59,7 @@ pub struct RunSetup {
     /// Output step (s).
     pub output_step: f64,
     /// Integrator tolerances.
-    pub integrator: Sdirk2,
+    pub integrator: Dirk,
     /// First step tried (s).
     pub initial_step: f64,
     /// Chamber pressure beyond which the run is stopped as a runaway (Pa).

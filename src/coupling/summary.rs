@@ -145,7 +145,7 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         volume_residual_relative: out.volume.relative_residual(),
         final_swing_deg: s.last().map_or(0.0, |x| x.theta.to_degrees()),
         integrator: IntegratorReport {
-            method: "SDIRK2 (Alexander, L-stable)",
+            method: setup.integrator.method.name(),
             rtol: setup.integrator.rtol,
             stats: out.stats,
         },

@@ -88,7 +88,8 @@ impl Fluid {
     pub fn effective_bulk_modulus(&self, p_abs: f64) -> f64 {
         let p = p_abs.max(self.vapour_pressure_pa);
         let n = self.polytropic_index;
-        let va = self.air_fraction * (self.p_atm_pa / p).powf(1.0 / n);
+        let ratio = self.p_atm_pa / p;
+        let va = self.air_fraction * if n == 1.0 { ratio } else { ratio.powf(1.0 / n) };
         let vo = 1.0 - self.air_fraction;
         (vo + va) / (vo / self.bulk_modulus_pa + va / (n * p))
     }

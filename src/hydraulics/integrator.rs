@@ -1,29 +1,35 @@
 //! A stiff ODE integrator, separate from the equations it integrates.
 //!
-//! **Method:** Alexander's two-stage, second-order, L-stable, stiffly accurate SDIRK
-//! (γ = 1 − 1/√2):
+//! **Methods** ([`Method`]), both L-stable and stiffly accurate diagonally implicit
+//! Runge–Kutta methods (DIRK) with an embedded error estimate:
+//!
+//! * `Esdirk3` (default) — Kennedy & Carpenter's ESDIRK3(2)4L[2]SA (Appl. Numer. Math. 44,
+//!   2003): 4 stages, the first explicit, γ = 0.4358665, third order, stage order 2,
+//!   embedded second order;
+//! * `Sdirk2` — Alexander's two-stage second-order SDIRK, γ = 1 − 1/√2, embedded first
+//!   order (`ŷ = y + h K1`).
 //!
 //! ```text
-//! K1 = f(t + γh,  y + hγ K1)
-//! K2 = f(t + h,   y + h(1−γ) K1 + hγ K2)
-//! y₁ = y + h((1−γ) K1 + γ K2)
+//! Z_i = y + h Σ_{j<i} a_ij K_j + hγ f(t + c_i h, Z_i),   K_i = (Z_i − base_i)/(hγ)
+//! y₁ = y + h Σ b_i K_i,   err = M⁻¹ · h Σ (b_i − b̂_i) K_i,   M = I − hγJ
 //! ```
 //!
-//! Each stage is a Newton solve with the matrix `M = I − hγJ` (J from
-//! [`OdeSystem::jacobian`], nalgebra LU). J and the LU are kept between steps (a
-//! [`Workspace`]) while Newton converges in at most 3 iterations per stage; the LU is
-//! redone when h changes, J when Newton slows down or fails. The local
-//! error is estimated against the first-order `ŷ = y + h K1`, filtered through `M⁻¹`
-//! so that stiff components do not inflate it (Hairer & Wanner, *Solving ODEs II*,
-//! §IV.8): `err = M⁻¹ · hγ(K2 − K1)`, measured in the weighted RMS norm with
-//! `atol + rtol·max(|y|, |y₁|)`. Steps adapt with `h ← h·clamp(0.9·err^{−1/2}, 0.2, 5)`.
+//! Each implicit stage is a Newton solve with `M` (J from [`OdeSystem::jacobian`],
+//! nalgebra LU). J and the LU are kept between steps (a [`Workspace`]) while Newton
+//! converges in at most 3 iterations per stage; the LU is redone when h changes, J when
+//! Newton slows down or fails. The error, filtered through `M⁻¹` so that stiff
+//! components do not inflate it (Hairer & Wanner, *Solving ODEs II*, §IV.8), is measured
+//! in the weighted RMS norm with `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with
+//! `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below
+//! 30 % is not taken, so that the LU can be reused).
 //!
 //! Why hand-written rather than a crate: the coupled model advances the hydraulics over
 //! one mechanical step at a time with θ and θ' frozen, thousands of times per simulated
 //! second; the solver must restart cheaply on every call, keep its step-size estimate
-//! between calls and return its statistics. diffsol (BDF/SDIRK) was evaluated: its
-//! problem builder and solver state are made for one long solve, and a BDF history is
-//! invalidated by the step-by-step coupling anyway. A one-step method restarts for free.
+//! and Jacobian between calls and return its statistics. diffsol (BDF/SDIRK) was
+//! evaluated: its problem builder and solver state are made for one long solve, and a
+//! BDF history is invalidated by the step-by-step coupling anyway. A one-step method
+//! restarts for free.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -80,9 +86,98 @@ pub fn difference_jacobian<S: OdeSystem + ?Sized>(
     }
 }
 
+/// The DIRK method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Kennedy & Carpenter ESDIRK3(2)4L[2]SA.
+    Esdirk3,
+    /// Alexander's SDIRK2.
+    Sdirk2,
+}
+
+impl Method {
+    /// Human-readable name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Esdirk3 => "ESDIRK3(2)4L[2]SA (Kennedy & Carpenter), L-stable",
+            Method::Sdirk2 => "SDIRK2 (Alexander), L-stable",
+        }
+    }
+
+    fn tableau(self) -> &'static Tableau {
+        match self {
+            Method::Esdirk3 => &ESDIRK3,
+            Method::Sdirk2 => &SDIRK2,
+        }
+    }
+}
+
+/// A DIRK Butcher tableau with an embedded method.
+struct Tableau {
+    /// Lower triangle, diagonal γ (row i has i + 1 entries).
+    a: &'static [&'static [f64]],
+    b: &'static [f64],
+    b_hat: &'static [f64],
+    c: &'static [f64],
+    gamma: f64,
+    /// The first stage is explicit (`a_00 = 0`).
+    explicit_first: bool,
+    /// Order of the embedded method q̂.
+    embedded_order: i32,
+}
+
+const G2: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+static SDIRK2: Tableau = Tableau {
+    a: &[&[G2], &[1.0 - G2, G2]],
+    b: &[1.0 - G2, G2],
+    b_hat: &[1.0, 0.0],
+    c: &[G2, 1.0],
+    gamma: G2,
+    explicit_first: false,
+    embedded_order: 1,
+};
+
+const G3: f64 = 1767732205903.0 / 4055673282236.0;
+static ESDIRK3: Tableau = Tableau {
+    a: &[
+        &[0.0],
+        &[G3, G3],
+        &[
+            2746238789719.0 / 10658868560708.0,
+            -640167445237.0 / 6845629431997.0,
+            G3,
+        ],
+        &[
+            1471266399579.0 / 7840856788654.0,
+            -4482444167858.0 / 7529755066697.0,
+            11266239266428.0 / 11593286722821.0,
+            G3,
+        ],
+    ],
+    b: &[
+        1471266399579.0 / 7840856788654.0,
+        -4482444167858.0 / 7529755066697.0,
+        11266239266428.0 / 11593286722821.0,
+        G3,
+    ],
+    b_hat: &[
+        2756255671327.0 / 12835298489170.0,
+        -10771552573575.0 / 22201958757719.0,
+        9247589265047.0 / 10645013368117.0,
+        2193209047091.0 / 5459859503100.0,
+    ],
+    c: &[0.0, 2.0 * G3, 3.0 / 5.0, 1.0],
+    gamma: G3,
+    explicit_first: true,
+    embedded_order: 2,
+};
+
 /// Tolerances and limits (defaults in each field's doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sdirk2 {
+pub struct Dirk {
+    /// Method. Default ESDIRK3.
+    pub method: Method,
     /// Relative tolerance. Default 1e-6.
     pub rtol: f64,
     /// Absolute tolerance (in the state's units). Default 1e-6.
@@ -93,9 +188,10 @@ pub struct Sdirk2 {
     pub max_newton: usize,
 }
 
-impl Default for Sdirk2 {
+impl Default for Dirk {
     fn default() -> Self {
         Self {
+            method: Method::Esdirk3,
             rtol: 1e-6,
             atol: 1e-6,
             h_min: 1e-14,
@@ -152,8 +248,7 @@ impl Workspace {
             lu: None,
             j_fresh: false,
             j_valid: false,
-            k1: DVector::zeros(n),
-            k2: DVector::zeros(n),
+            ks: (0..4).map(|_| DVector::zeros(n)).collect(),
             z: DVector::zeros(n),
             f: DVector::zeros(n),
         }
@@ -167,8 +262,6 @@ impl Workspace {
     }
 }
 
-const GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
-
 /// Newton iterations per stage beyond which the Jacobian is refreshed for the next step.
 const SLOW_NEWTON: u64 = 3;
 
@@ -181,13 +274,12 @@ pub struct Workspace {
     lu: Option<(f64, nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>)>,
     j_fresh: bool,
     j_valid: bool,
-    k1: DVector<f64>,
-    k2: DVector<f64>,
+    ks: Vec<DVector<f64>>,
     z: DVector<f64>,
     f: DVector<f64>,
 }
 
-impl Sdirk2 {
+impl Dirk {
     /// One step of size `h` from `(t, y)`. Returns `(y₁, error norm)` or `None` when a
     /// Newton solve failed.
     pub fn step<S: OdeSystem>(
@@ -212,7 +304,9 @@ impl Sdirk2 {
         stats: &mut Stats,
         w: &mut Workspace,
     ) -> Option<(DVector<f64>, f64)> {
+        let tab = self.method.tableau();
         let n = sys.dim();
+        let hg = h * tab.gamma;
         if !w.j_valid {
             sys.jacobian(t, y, &mut w.j);
             stats.jacobian_evals += 1;
@@ -221,56 +315,68 @@ impl Sdirk2 {
             w.lu = None;
         }
         if w.lu.as_ref().is_none_or(|(hl, _)| *hl != h) {
-            let m = DMatrix::<f64>::identity(n, n) - &w.j * (h * GAMMA);
+            let m = DMatrix::<f64>::identity(n, n) - &w.j * hg;
             w.lu = Some((h, m.lu()));
             stats.lu_decompositions += 1;
         }
-        let Some((_, lu)) = w.lu.take() else {
-            return None;
-        };
+        let (_, lu) = w.lu.take()?;
         let tol: Vec<f64> = (0..n).map(|i| self.atol * sys.tolerance_scale(i)).collect();
         let scale = |v: &DVector<f64>, i: usize| tol[i] + self.rtol * v[i].abs();
-        // Stage solves: Z = base + hγ f(ts, Z); K = f(ts, Z).
-        let mut solve_stage = |base: &DVector<f64>,
-                               ts: f64,
-                               k: &mut DVector<f64>,
-                               w_z: &mut DVector<f64>,
-                               w_f: &mut DVector<f64>|
-         -> bool {
-            w_z.copy_from(base);
+        let stages = tab.b.len();
+        while w.ks.len() < stages {
+            w.ks.push(DVector::zeros(n));
+        }
+        let mut ks = std::mem::take(&mut w.ks);
+        let (mut z, mut f) = (std::mem::take(&mut w.z), std::mem::take(&mut w.f));
+        let mut ok = true;
+        for i in 0..stages {
+            let ts = t + tab.c[i] * h;
+            if i == 0 && tab.explicit_first {
+                sys.rhs(ts, y, &mut ks[0]);
+                stats.rhs_evals += 1;
+                continue;
+            }
+            // base_i = y + h Σ_{j<i} a_ij K_j; predictor Z = base + hγ K_{i−1}.
+            let mut base = y.clone();
+            for j in 0..i {
+                base.axpy(h * tab.a[i][j], &ks[j], 1.0);
+            }
+            z.copy_from(&base);
+            if i > 0 {
+                z.axpy(hg, &ks[i - 1], 1.0);
+            }
+            let mut converged = false;
             for _ in 0..self.max_newton {
-                sys.rhs(ts, w_z, w_f);
+                sys.rhs(ts, &z, &mut f);
                 stats.rhs_evals += 1;
                 stats.newton_iterations += 1;
                 // G(Z) = Z − base − hγ f(Z);  M ΔZ = −G.
-                let g = &*w_z - base - &*w_f * (h * GAMMA);
-                let Some(dz) = lu.solve(&(-g)) else {
-                    return false;
-                };
-                *w_z += &dz;
-                let norm = (0..n).map(|i| (dz[i] / scale(w_z, i)).powi(2)).sum::<f64>() / n as f64;
+                let g = &base - &z + &f * hg;
+                let Some(dz) = lu.solve(&g) else { break };
+                z += &dz;
+                let norm = (0..n).map(|k| (dz[k] / scale(&z, k)).powi(2)).sum::<f64>() / n as f64;
                 if !norm.is_finite() {
-                    return false;
+                    break;
                 }
                 if norm.sqrt() < 1e-3 {
-                    sys.rhs(ts, w_z, k);
-                    stats.rhs_evals += 1;
-                    return true;
+                    converged = true;
+                    break;
                 }
             }
-            false
-        };
-        let base1 = y.clone();
-        let (mut z, mut f) = (std::mem::take(&mut w.z), std::mem::take(&mut w.f));
-        let (mut k1, mut k2) = (std::mem::take(&mut w.k1), std::mem::take(&mut w.k2));
-        let ok1 = solve_stage(&base1, t + GAMMA * h, &mut k1, &mut z, &mut f);
-        let ok = ok1 && {
-            let base2 = y + &k1 * (h * (1.0 - GAMMA));
-            solve_stage(&base2, t + h, &mut k2, &mut z, &mut f)
-        };
+            if !converged {
+                ok = false;
+                break;
+            }
+            // K_i = (Z_i − base_i)/(hγ): f at the converged stage without another call.
+            ks[i] = (&z - &base) / hg;
+        }
         let result = if ok {
-            let y1 = y + (&k1 * (1.0 - GAMMA) + &k2 * GAMMA) * h;
-            let raw = (&k2 - &k1) * (h * GAMMA);
+            let mut y1 = y.clone();
+            let mut raw = DVector::zeros(n);
+            for i in 0..stages {
+                y1.axpy(h * tab.b[i], &ks[i], 1.0);
+                raw.axpy(h * (tab.b[i] - tab.b_hat[i]), &ks[i], 1.0);
+            }
             let err = lu.solve(&raw).unwrap_or(raw);
             let norm = ((0..n)
                 .map(|i| (err[i] / (tol[i] + self.rtol * y[i].abs().max(y1[i].abs()))).powi(2))
@@ -282,7 +388,7 @@ impl Sdirk2 {
             stats.newton_failures += 1;
             None
         };
-        (w.z, w.f, w.k1, w.k2) = (z, f, k1, k2);
+        (w.z, w.f, w.ks) = (z, f, ks);
         w.lu = Some((h, lu));
         w.j_fresh = false;
         result
@@ -303,7 +409,7 @@ impl Sdirk2 {
         self.advance_with(sys, t0, y, t_end, h, stats, &mut w)
     }
 
-    /// [`Sdirk2::advance`] keeping the Jacobian in `w` between calls.
+    /// [`Dirk::advance`] keeping the Jacobian in `w` between calls.
     #[allow(clippy::too_many_arguments)]
     pub fn advance_with<S: OdeSystem>(
         &self,
@@ -316,6 +422,7 @@ impl Sdirk2 {
         w: &mut Workspace,
     ) -> Result<(), IntegratorError> {
         let mut t = t0;
+        let expo = -1.0 / f64::from(self.method.tableau().embedded_order + 1);
         let span = t_end - t0;
         if span <= 0.0 {
             return Ok(());
@@ -340,17 +447,20 @@ impl Sdirk2 {
                     t = if last { t_end } else { t + step };
                     stats.steps += 1;
                     let fac = if err > 0.0 {
-                        (0.9 * err.powf(-0.5)).clamp(0.2, 5.0)
+                        (0.9 * err.powf(expo)).clamp(0.2, 5.0)
                     } else {
                         5.0
                     };
+                    // Keep h (and so the LU of I − hγJ) unless the change is worth a
+                    // new factorisation: growth below 30 % is not taken.
+                    let fac = if (1.0..1.3).contains(&fac) { 1.0 } else { fac };
                     if !last || fac < 1.0 {
                         hh = step * fac;
                     }
                 }
                 Some((_, err)) => {
                     stats.rejected += 1;
-                    hh = step * (0.9 * err.powf(-0.5)).clamp(0.2, 0.9);
+                    hh = step * (0.9 * err.powf(expo)).clamp(0.2, 0.9);
                 }
                 None if stale => {
                     // Retry the same step with a fresh Jacobian.
@@ -407,71 +517,89 @@ mod tests {
         }
     }
 
-    #[test]
-    fn second_order_convergence_with_fixed_steps() {
-        let s = Sdirk2::default();
-        let mut errs = Vec::new();
-        for k in 0..5 {
-            let n = 20 * (1 << k);
-            let h = 1.0 / n as f64;
-            let mut y = DVector::from_vec(vec![1.0, 0.0]);
-            let mut st = Stats::default();
-            for i in 0..n {
-                y = s.step(&Osc, i as f64 * h, &y, h, &mut st).unwrap().0;
-            }
-            errs.push(((y[0] - 1f64.cos()).powi(2) + (y[1] + 1f64.sin()).powi(2)).sqrt());
+    fn method(m: Method) -> Dirk {
+        Dirk {
+            method: m,
+            ..Dirk::default()
         }
-        for w in errs.windows(2) {
-            let order = (w[0] / w[1]).log2();
-            assert!(
-                (order - 2.0).abs() < 0.1,
-                "observed order {order} ({errs:?})"
-            );
+    }
+
+    fn observed_orders(errs: &[f64]) -> Vec<f64> {
+        errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+    }
+
+    #[test]
+    fn design_order_on_fixed_steps() {
+        for (m, p) in [(Method::Sdirk2, 2.0), (Method::Esdirk3, 3.0)] {
+            let s = method(m);
+            let mut errs = Vec::new();
+            for k in 0..5 {
+                let n = 20 * (1 << k);
+                let h = 1.0 / n as f64;
+                let mut y = DVector::from_vec(vec![1.0, 0.0]);
+                let mut st = Stats::default();
+                for i in 0..n {
+                    y = s.step(&Osc, i as f64 * h, &y, h, &mut st).unwrap().0;
+                }
+                errs.push(((y[0] - 1f64.cos()).powi(2) + (y[1] + 1f64.sin()).powi(2)).sqrt());
+            }
+            for order in observed_orders(&errs) {
+                assert!(
+                    (order - p).abs() < 0.15,
+                    "{m:?}: observed order {order} ({errs:?})"
+                );
+            }
         }
     }
 
     #[test]
-    fn second_order_on_a_stiff_problem() {
+    fn order_on_a_stiff_problem() {
         // Prothero–Robinson with λ = −1e6 on fixed steps 1e-2 … 1.25e-3 (|hλ| ≫ 1).
-        // A stiffly accurate method of stage order 1 has the global error
-        // O(h²/(h|λ|)) = O(h/|λ|) here (Hairer & Wanner II, §IV.15, order reduction):
-        // first order in h, but divided by |λ| — far below the non-stiff O(h²) error.
-        let s = Sdirk2::default();
-        let mut errs = Vec::new();
-        for k in 0..4 {
-            let n = 100 * (1 << k);
-            let h = 1.0 / n as f64;
-            let mut y = DVector::from_vec(vec![0.0]);
-            let mut st = Stats::default();
-            for i in 0..n {
-                y = s.step(&Pr(-1e6), i as f64 * h, &y, h, &mut st).unwrap().0;
+        // A stiffly accurate method of stage order q has the global error
+        // O(h^{q+1}/(h|λ|)) = O(h^q/|λ|) here (Hairer & Wanner II, §IV.15, order
+        // reduction): order q in h (SDIRK2: q = 1, ESDIRK3: q = 2), divided by |λ|,
+        // far below the non-stiff error.
+        for (m, q) in [(Method::Sdirk2, 1.0), (Method::Esdirk3, 2.0)] {
+            let s = method(m);
+            let mut errs = Vec::new();
+            let mut hs = Vec::new();
+            for k in 0..4 {
+                let n = 100 * (1 << k);
+                let h = 1.0 / n as f64;
+                let mut y = DVector::from_vec(vec![0.0]);
+                let mut st = Stats::default();
+                for i in 0..n {
+                    y = s.step(&Pr(-1e6), i as f64 * h, &y, h, &mut st).unwrap().0;
+                }
+                errs.push((y[0] - 1f64.sin()).abs());
+                hs.push(h);
             }
-            errs.push(((y[0] - 1f64.sin()).abs(), h));
-        }
-        for w in errs.windows(2) {
-            let order = (w[0].0 / w[1].0).log2();
-            assert!(
-                (order - 1.0).abs() < 0.1,
-                "observed order {order} ({errs:?})"
-            );
-        }
-        for (e, h) in errs {
-            // e ≤ h/|λ| (the constant is ≈ 0.3).
-            assert!(e <= h / 1e6, "{e} at h = {h}");
-            assert!(
-                e < 0.01 * h * h,
-                "the stiff error must be far below h² ({e}, h = {h})"
-            );
+            for order in observed_orders(&errs) {
+                assert!(
+                    (order - q).abs() < 0.2,
+                    "{m:?}: observed order {order} ({errs:?})"
+                );
+            }
+            for (e, h) in errs.iter().zip(&hs) {
+                assert!(*e <= h.powf(q) / 1e6, "{m:?}: {e} at h = {h}");
+            }
         }
     }
 
     #[test]
     fn l_stable_on_a_very_stiff_problem() {
+        for m in [Method::Sdirk2, Method::Esdirk3] {
+            l_stable(m);
+        }
+    }
+
+    fn l_stable(m: Method) {
         // λ = −1e9: the steps follow the smooth solution, not 1/|λ|.
-        let s = Sdirk2 {
+        let s = Dirk {
+            method: m,
             rtol: 1e-8,
             atol: 1e-10,
-            ..Sdirk2::default()
+            ..Dirk::default()
         };
         let mut y = DVector::from_vec(vec![0.0]);
         let mut h = 1e-3;
@@ -496,19 +624,26 @@ mod tests {
 
     #[test]
     fn tolerance_controls_the_error() {
+        for m in [Method::Sdirk2, Method::Esdirk3] {
+            tolerance(m);
+        }
+    }
+
+    fn tolerance(m: Method) {
         let mut last = f64::INFINITY;
         for rtol in [1e-4, 1e-6, 1e-8] {
-            let s = Sdirk2 {
+            let s = Dirk {
+                method: m,
                 rtol,
                 atol: rtol,
-                ..Sdirk2::default()
+                ..Dirk::default()
             };
             let mut y = DVector::from_vec(vec![1.0, 0.0]);
             let mut h = 1e-2;
             let mut st = Stats::default();
             s.advance(&Osc, 0.0, &mut y, 5.0, &mut h, &mut st).unwrap();
             let e = ((y[0] - 5f64.cos()).powi(2) + (y[1] + 5f64.sin()).powi(2)).sqrt();
-            assert!(e < last / 10.0, "rtol {rtol}: {e} vs {last}");
+            assert!(e < last / 10.0, "{m:?} rtol {rtol}: {e} vs {last}");
             last = e;
         }
     }

@@ -10,7 +10,7 @@
 //!   3-position valve with its lag; [`PilotCheckValve`] — the check valve in line B;
 //! * [`RotorDynamics`] — the rotor's equation of motion for stand-alone runs;
 //! * [`Circuit`] — everything connected, with [`Layout`] of its states;
-//! * [`Sdirk2`] — the L-stable stiff integrator.
+//! * [`Dirk`] — the L-stable stiff integrators (ESDIRK3, SDIRK2).
 
 mod check_valve;
 mod circuit;
@@ -31,7 +31,9 @@ pub use circuit::{
 };
 pub use conduit::Conduit;
 pub use fluid::Fluid;
-pub use integrator::{IntegratorError, OdeSystem, Sdirk2, Stats, Workspace, difference_jacobian};
+pub use integrator::{
+    Dirk, IntegratorError, Method, OdeSystem, Stats, Workspace, difference_jacobian,
+};
 pub use leakage::gap_flow;
 pub use orifice::Orifice;
 pub use port_c::{PortCGeometry, segment_area};

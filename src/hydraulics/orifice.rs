@@ -39,9 +39,10 @@ impl Orifice {
         let pc = self.p_critical(a, rho, nu);
         let k = self.cd * a * (2.0 / rho).sqrt();
         let s = dp * dp + pc * pc;
-        let q = k * dp / s.powf(0.25);
+        let quarter = s.sqrt().sqrt(); // s^{1/4} (sqrt is far cheaper than powf)
+        let q = k * dp / quarter;
         // d/dΔp [Δp (Δp²+pc²)^(-1/4)] = (Δp²+pc²)^(-5/4) (Δp²/2 + pc²)
-        let dq = k * (0.5 * dp * dp + pc * pc) / s.powf(1.25);
+        let dq = k * (0.5 * dp * dp + pc * pc) / (s * quarter);
         (q, dq)
     }
 }

@@ -17,8 +17,8 @@ use crate::coupling::{Command, ForceShape, RunSetup, TableLoad};
 use crate::error::{Error, Result};
 use crate::geometry::{CheckParams, CheckResult, check};
 use crate::hydraulics::{
-    CircuitParams, Conduit, DirectionalValve, Fluid, Mode, Orifice, PilotCheckValve, PortCGeometry,
-    RotorDynamics, RotorGeometry, Sdirk2,
+    CircuitParams, Conduit, DirectionalValve, Dirk, Fluid, Method, Mode, Orifice, PilotCheckValve,
+    PortCGeometry, RotorDynamics, RotorGeometry,
 };
 
 use super::profile::{Profile, load_profile};
@@ -213,6 +213,7 @@ struct RawCommand {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSim {
+    method: Method,
     t_end_s: f64,
     output_step_s: f64,
     rtol: f64,
@@ -797,10 +798,11 @@ fn build(v: &Validator, raw: &RawScene, profile: &Profile) -> Result<(RunSetup, 
         schedule,
         t_end,
         output_step: dt,
-        integrator: Sdirk2 {
+        integrator: Dirk {
+            method: s.method,
             rtol,
             atol: rtol,
-            ..Sdirk2::default()
+            ..Dirk::default()
         },
         initial_step: h0,
         max_pressure_pa: pmax,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{DMatrix, DVector};
 use vvl::coupling::{RunOutput, Summary, run, summarise};
-use vvl::hydraulics::{Fluid, OdeSystem, Orifice, Sdirk2, Stats};
+use vvl::hydraulics::{Dirk, Fluid, OdeSystem, Orifice, Stats};
 use vvl::scene::{Scene, load_scene};
 
 use crate::common::{repo, rerun_python};
@@ -93,10 +93,10 @@ fn chamber_pressure_builds_up_against_a_fixed_volume() {
     let c = sys.orifice.cd * sys.area * (2.0 / fluid.density_kg_m3).sqrt();
     let k = fluid.bulk_modulus_pa;
     let t_full = 2.0 * sys.volume * sys.supply.sqrt() / (k * c);
-    let integ = Sdirk2 {
+    let integ = Dirk {
         rtol: 1e-9,
         atol: 1e-9,
-        ..Sdirk2::default()
+        ..Dirk::default()
     };
     let mut y = DVector::from_vec(vec![0.0]);
     let (mut t, mut h, mut st) = (0.0, 1e-9, Stats::default());
@@ -338,6 +338,20 @@ fn reference_scene_converges_in_tolerance_and_output_step() {
     );
 }
 
+fn newest_source(dir: &Path) -> std::time::SystemTime {
+    let mut newest = std::time::SystemTime::UNIX_EPOCH;
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        let t = if p.is_dir() {
+            newest_source(&p)
+        } else {
+            e.metadata().and_then(|m| m.modified()).unwrap()
+        };
+        newest = newest.max(t);
+    }
+    newest
+}
+
 fn libvvl() -> PathBuf {
     let bin = PathBuf::from(env!("CARGO_BIN_EXE_vvl"));
     bin.parent().unwrap_or(Path::new(".")).join("libvvl.so")
@@ -350,6 +364,13 @@ fn scipy_radau_reference_agrees_with_the_simulator() {
     assert!(
         lib.exists(),
         "{} missing: run `cargo build --release --lib` (.ci/run does)",
+        lib.display()
+    );
+    // `cargo test` does not rebuild the cdylib: refuse one older than any source file.
+    let built = std::fs::metadata(&lib).and_then(|m| m.modified()).unwrap();
+    assert!(
+        built >= newest_source(&repo().join("src")),
+        "{} is older than the sources: run `cargo build --release --lib`",
         lib.display()
     );
     let dir = crate::common::tempdir();

@@ -8,3 +8,4 @@ mod golden;
 mod hydraulics;
 mod invariances;
 mod recording;
+mod run_cli;

@@ -1,0 +1,375 @@
+//! `vvl run`: the summary keys other people's scripts read, the CSV, overrides, bad
+//! input, determinism, divergence with complete outputs, the recording.
+
+use std::process::Command;
+
+use crate::common::{Run, repo, rerun_python, tempdir, vvl, write};
+
+const SCENE: &str = "scenes/reference.json";
+
+fn run_args(extra: &[&str]) -> Run {
+    let mut a = vec!["run", SCENE, "--quiet"];
+    a.extend_from_slice(extra);
+    vvl(a)
+}
+
+#[test]
+fn summary_json_has_the_documented_keys() {
+    let r = run_args(&["--json", "--set", "sim.t_end_s=0.8"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    for k in [
+        "switches",
+        "peak_pressure_mpa",
+        "cavitation_s",
+        "check_valve_closures",
+        "integrator",
+    ] {
+        assert!(s.get(k).is_some(), "missing top-level key {k}");
+    }
+    let sw = s["switches"].as_array().unwrap();
+    assert_eq!(sw.len(), 2, "commands at 0.1 and 0.7 s");
+    for w in sw {
+        for k in ["from", "to", "t_command_s", "response_s", "reached"] {
+            assert!(w.get(k).is_some(), "switch without {k}: {w}");
+        }
+    }
+    assert_eq!(sw[0]["from"], "low");
+    assert_eq!(sw[0]["to"], "middle");
+    assert_eq!(sw[0]["reached"], true);
+    // The second switch (at 0.7 s) has no time left: not reached, response null.
+    assert_eq!(sw[1]["reached"], false);
+    assert!(sw[1]["response_s"].is_null());
+    assert!(s["integrator"]["steps"].as_u64().unwrap() > 100);
+    assert_eq!(s["status"], "completed");
+}
+
+#[test]
+fn csv_has_the_columns_and_one_row_per_output_step() {
+    let dir = tempdir();
+    let csv = dir.path().join("run.csv");
+    let r = run_args(&["--csv", csv.to_str().unwrap(), "--set", "sim.t_end_s=0.15"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for c in [
+        "t_s",
+        "swing_deg",
+        "valve_lift_mm",
+        "pivot_mm",
+        "p_a1_mpa",
+        "p_a2_mpa",
+        "p_b1_mpa",
+        "p_b2_mpa",
+        "torque_drive_nm",
+        "torque_load_nm",
+        "mode",
+    ] {
+        assert!(header.contains(&c), "missing column {c}: {header:?}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 601, "0 … 0.15 s every 0.25 ms");
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let t_last: f64 = rows.last().unwrap()[0].parse().unwrap();
+    assert!((t_last - 0.15).abs() < 1e-12);
+    let mode = header.iter().position(|&c| c == "mode").unwrap();
+    assert_eq!(rows[0][mode], "low");
+    assert_eq!(rows.last().unwrap()[mode], "middle");
+}
+
+#[test]
+fn the_same_scene_gives_identical_bytes() {
+    let dir = tempdir();
+    let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+    let (ja, jb) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    for (c, j) in [(&a, &ja), (&b, &jb)] {
+        let r = run_args(&[
+            "--csv",
+            c.to_str().unwrap(),
+            "--out",
+            j.to_str().unwrap(),
+            "--set",
+            "sim.t_end_s=0.4",
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!(std::fs::read(&ja).unwrap(), std::fs::read(&jb).unwrap());
+}
+
+#[test]
+fn set_overrides_change_the_run() {
+    let get = |extra: &[&str]| {
+        let mut a = vec!["--json", "--set", "sim.t_end_s=0.6"];
+        a.extend_from_slice(extra);
+        let r = run_args(&a);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+        s["switches"][0]["response_s"].as_f64().unwrap()
+    };
+    let base = get(&[]);
+    let strong = get(&["--set", "hydraulics.supply_pressure_mpa=0.3"]);
+    assert!(
+        strong < base,
+        "0.3 MPa ({strong} s) must switch faster than 0.2 MPa ({base} s)"
+    );
+    // Several overrides, an array index.
+    let late = get(&[
+        "--set",
+        "control.schedule.0.t_s=0.15",
+        "--set",
+        "control.schedule.0.mode=\"middle\"",
+    ]);
+    assert!((late - base).abs() < 0.08, "{late} vs {base}");
+}
+
+fn bad(extra: &[&str], expect: &[&str]) {
+    let r = run_args(extra);
+    assert_eq!(r.code, 2, "expected exit 2 for {extra:?}: {}", r.stderr);
+    for e in expect {
+        assert!(
+            r.stderr.contains(e),
+            "{extra:?}: `{e}` not in: {}",
+            r.stderr
+        );
+    }
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+}
+
+#[test]
+fn bad_overrides_name_the_key() {
+    bad(
+        &["--set", "hydraulics.supply_pressure_psi=1"],
+        &["hydraulics", "supply_pressure_psi"],
+    );
+    bad(
+        &["--set", "hydraulics.nope.deeper=1"],
+        &["hydraulics.nope", "no such key"],
+    );
+    bad(
+        &["--set", "engine.crank_speed_rpm=\"fast\""],
+        &["engine.crank_speed_rpm"],
+    );
+    bad(&["--set", "sim.t_end_s=NaN"], &["sim.t_end_s"]);
+    bad(
+        &["--set", "hydraulics.clearance_axial_um=-5"],
+        &["hydraulics.clearance_axial_um", "must be > 0"],
+    );
+    bad(
+        &["--set", "hydraulics.rotor.inner_radius_mm=20"],
+        &["hydraulics.rotor", "inner_radius_mm"],
+    );
+    bad(
+        &["--set", "control.schedule.7.t_s=1"],
+        &["control.schedule.7", "past the end"],
+    );
+    bad(
+        &["--set", "control.schedule.1.mode=\"sideways\""],
+        &["control.schedule[1].mode"],
+    );
+    bad(
+        &["--set", "control.schedule.1.t_s=0.05"],
+        &["control.schedule[1].t_s", "time order"],
+    );
+    bad(&["--set", "noequals"], &["dotted.key=value"]);
+    bad(
+        &["--set", "load.model=\"contact\""],
+        &["load.model", "issue 4"],
+    );
+}
+
+#[test]
+fn bad_scene_files_name_the_file_and_place() {
+    let dir = tempdir();
+    let text = std::fs::read_to_string(repo().join(SCENE)).unwrap();
+    let profile = repo().join("profiles/reference_sprag.json");
+    let text = text.replace(
+        "../profiles/reference_sprag.json",
+        profile.to_str().unwrap(),
+    );
+    let cases = [
+        (
+            "truncated.json",
+            text[..text.len() / 2].to_string(),
+            vec!["truncated.json", "line"],
+        ),
+        (
+            "unknown.json",
+            text.replace("\"tank_pressure_mpa\"", "\"tank_pressure_bar\""),
+            vec!["unknown.json", "hydraulics", "tank_pressure_bar"],
+        ),
+        (
+            "missing.json",
+            text.replace("\"oil_temperature_c\": 90.0,", ""),
+            vec!["missing.json", "oil_temperature_c"],
+        ),
+        (
+            "assume.json",
+            text.replace(
+                "\"hydraulics.oil_temperature_c\":",
+                "\"hydraulics.oil_temp\":",
+            ),
+            vec![
+                "assume.json",
+                "assumptions.hydraulics.oil_temp",
+                "not in the scene",
+            ],
+        ),
+        (
+            "profile.json",
+            text.replace(profile.to_str().unwrap(), "/nonexistent/sprag.json"),
+            vec!["/nonexistent/sprag.json", "cannot read"],
+        ),
+    ];
+    for (name, body, expect) in cases {
+        let p = write(dir.path(), name, &body);
+        let r = vvl(["run", p.to_str().unwrap(), "--quiet"]);
+        assert_eq!(r.code, 2, "{name}: {}", r.stderr);
+        for e in expect {
+            assert!(r.stderr.contains(e), "{name}: `{e}` not in: {}", r.stderr);
+        }
+    }
+    let r = vvl(["run", "/nonexistent/scene.json"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("/nonexistent/scene.json"));
+}
+
+#[test]
+fn a_runaway_stops_with_a_diagnosis_and_complete_outputs() {
+    let dir = tempdir();
+    let (csv, json) = (dir.path().join("d.csv"), dir.path().join("d.json"));
+    let r = run_args(&[
+        "--csv",
+        csv.to_str().unwrap(),
+        "--out",
+        json.to_str().unwrap(),
+        "--set",
+        "sim.max_pressure_mpa=0.3",
+    ]);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("pressure") && r.stderr.contains("chamber b"),
+        "{}",
+        r.stderr
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(s["status"], "diverged");
+    let t = s["diagnosis"]["t_s"].as_f64().unwrap();
+    assert!(t > 0.1 && t < 3.6, "{t}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let last = text.lines().last().unwrap();
+    let t_last: f64 = last.split(',').next().unwrap().parse().unwrap();
+    assert!(
+        (t_last - t).abs() < 1e-9,
+        "the CSV runs up to the divergence: {t_last} vs {t}"
+    );
+    assert!(last.ends_with("middle") || last.ends_with("high") || last.ends_with("low"));
+}
+
+#[test]
+fn run_help_lists_the_options() {
+    let r = vvl(["run", "--help"]);
+    assert_eq!(r.code, 0);
+    for f in ["--set", "--json", "--csv", "--rrd", "--quiet", "--out"] {
+        assert!(r.stdout.contains(f), "{f} missing from --help");
+    }
+}
+
+#[test]
+fn run_recording_reads_back_and_matches_the_csv() {
+    let Some(py) = rerun_python() else { return };
+    let dir = tempdir();
+    let (rrd, csv) = (dir.path().join("run.rrd"), dir.path().join("run.csv"));
+    let r = run_args(&[
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--set",
+        "sim.t_end_s=0.2",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let v = Command::new(py.with_file_name("rerun"))
+        .args(["rrd", "verify"])
+        .arg(&rrd)
+        .env("CI", "1")
+        .output()
+        .unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    let out = Command::new(&py)
+        .arg(repo().join("tools/rrd_read.py"))
+        .arg(&rrd)
+        .args(["--values", "plots/valve_lift_mm", "plots/swing_deg"])
+        .env("RERUN_ANALYTICS", "off")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dump: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ents = dump["entities"].as_object().unwrap();
+    for p in [
+        "mechanism/sprag_cam/outline",
+        "mechanism/sprag_cam",
+        "mechanism/retainer/face",
+        "contacts/retainer_sprag/points",
+        "self_lock/patch",
+        "self_lock/foot",
+        "self_lock/locked",
+        "self_lock/margin_mm",
+        "plots/valve_lift_mm",
+        "plots/pivot_mm",
+        "plots/swing_deg",
+        "plots/pressure_mpa/a1",
+        "plots/pressure_mpa/a2",
+        "plots/pressure_mpa/b1",
+        "plots/pressure_mpa/b2",
+        "plots/torque_nm/drive",
+        "plots/torque_nm/load_geometric",
+        "plots/flow_lpm/A",
+        "plots/flow_lpm/B",
+        "plots/flow_lpm/C",
+        "plots/flow_lpm/leak",
+        "plots/valve_mode",
+        "events",
+    ] {
+        assert!(ents.contains_key(p), "missing {p}");
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|&c| c == "valve_lift_mm").unwrap();
+    let lift: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(
+        ents["plots/valve_lift_mm"]["rows"].as_u64().unwrap() as usize,
+        lift.len(),
+        "one row per output step"
+    );
+    let vals = &dump["values"]["plots/valve_lift_mm"]["columns"];
+    let col_name = vals
+        .as_object()
+        .unwrap()
+        .keys()
+        .find(|k| k.contains("scalars") || k.contains("Scalar"))
+        .cloned()
+        .unwrap();
+    let got: Vec<f64> = vals[&col_name]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c[0].as_f64().unwrap())
+        .collect();
+    assert_eq!(got.len(), lift.len());
+    for (g, l) in got.iter().zip(&lift) {
+        assert!((g - l).abs() < 1e-9 * l.abs().max(1.0), "{g} vs {l}");
+    }
+    let times = &dump["values"]["plots/valve_lift_mm"]["time"]["sim_time"];
+    assert!((times.as_array().unwrap().last().unwrap().as_f64().unwrap() - 0.2).abs() < 1e-9);
+}
