@@ -18,6 +18,7 @@ pub mod error;
 pub mod ffi;
 pub mod geometry;
 pub mod hydraulics;
+pub mod mechanism;
 pub mod record;
 pub mod scene;
 

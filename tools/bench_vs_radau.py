@@ -33,10 +33,10 @@ def max_err(a, b):
     return max(abs(x[1] - y[1]) for x, y in zip(a, b))
 
 
-def radau(lib, scene, t_end, rtol, out):
+def radau(lib, scene, t_end, rtol, out, timeout=None):
     r = subprocess.run([sys.executable, os.path.join(HERE, "radau_reference.py"), lib, scene, out,
                         "--rtol", str(rtol), "--set", f"sim.t_end_s={t_end}"],
-                       capture_output=True, text=True, check=True)
+                       capture_output=True, text=True, check=True, timeout=timeout)
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
@@ -84,9 +84,12 @@ def main():
     for rtol in [1e-3, 1e-4, 1e-5, 1e-6, 1e-7]:
         out = os.path.join(tmp, f"radau{rtol}.csv")
         try:
-            r = radau(lib, scene, a.t_end, rtol, out)
+            r = radau(lib, scene, a.t_end, rtol, out, timeout=120)
         except subprocess.CalledProcessError as err:
             print(f"| scipy Radau | {rtol:g} | failed: {err.stdout.strip()} | | |")
+            continue
+        except subprocess.TimeoutExpired:
+            print(f"| scipy Radau | {rtol:g} | did not finish in 120 s | | |")
             continue
         e = max_err(read_swing(out), ref_swing)
         sp.append((e, r["wall_s"]))

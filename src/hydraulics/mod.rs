@@ -10,8 +10,11 @@
 //!   3-position valve with its lag; [`PilotCheckValve`] — the check valve in line B;
 //! * [`RotorDynamics`] — the rotor's equation of motion for stand-alone runs;
 //! * [`Circuit`] — everything connected, with [`Layout`] of its states;
+//! * [`Actuator`] — the circuit advanced one mechanical step at a time with the rotor's
+//!   θ, θ' given (the coupled model's interface);
 //! * [`Dirk`] — the L-stable stiff integrators (ESDIRK3, SDIRK2).
 
+mod actuator;
 mod check_valve;
 mod circuit;
 mod conduit;
@@ -24,6 +27,7 @@ mod rotor;
 mod rotor_dynamics;
 mod valve;
 
+pub use actuator::Actuator;
 pub use check_valve::{PilotCheckValve, smoothstep};
 pub use circuit::{
     Circuit, CircuitOutput, CircuitParams, FLOW_SCALE_M3_S, Flows, Layout, PRESSURE_SCALE_PA,

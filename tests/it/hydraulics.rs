@@ -502,3 +502,41 @@ fn rotor_holds_during_valve_events_while_switching_towards_higher_lift() {
     }
     assert!(s.check_valve_closures >= 10, "{}", s.check_valve_closures);
 }
+
+#[test]
+fn actuator_is_stable_at_any_mechanical_step() {
+    // The coupled model's interface: θ, θ' given per mechanical step, drive torque back.
+    // Prescribed motion: the rotor leaves the low end stop at 2 rad/s in the high
+    // position for 20 ms. Every step length from 1e-6 to 1e-3 s must be stable, and the
+    // torque converges as the step shrinks (θ is frozen over a step: first order).
+    use vvl::hydraulics::{Actuator, Mode};
+    let sc = scene(&[]);
+    let setup = &sc.setup;
+    let torque_at_end = |dt: f64| {
+        let mut a = Actuator::new(setup.circuit.clone(), Mode::Low, setup.integrator, 1e-6);
+        a.command(Mode::High);
+        let (omega, t_end) = (-2.0, 0.02);
+        let n = (t_end / dt).round() as usize;
+        let mut out = None;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let theta = setup.circuit.rotor.swing.1 + omega * t;
+            let o = a
+                .advance(t, dt, theta, omega)
+                .unwrap_or_else(|e| panic!("dt = {dt}: {e}"));
+            assert!(a.state().iter().all(|v| v.is_finite()), "dt = {dt}");
+            out = Some(o);
+        }
+        out.unwrap().drive_torque
+    };
+    let fine = torque_at_end(1e-6);
+    for dt in [1e-5, 1e-4, 1e-3] {
+        let t = torque_at_end(dt);
+        let tol = if dt <= 1e-4 { 1e-3 } else { 1e-2 };
+        eprintln!("dt = {dt:e}: {t} N·m (dt = 1e-6: {fine} N·m)");
+        assert!(
+            (t - fine).abs() <= tol * fine.abs(),
+            "dt = {dt}: drive torque {t} N·m vs {fine} N·m at dt = 1e-6"
+        );
+    }
+}

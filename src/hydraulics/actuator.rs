@@ -1,0 +1,122 @@
+//! The actuator as the coupled model sees it (SPEC §5): "here is the rotor's angle and
+//! speed, advance over the mechanical step, give me the drive torque".
+//!
+//! [`Actuator`] owns the circuit's state (the layout from index 0, without θ and θ'),
+//! the integrator's workspace and statistics. Over one mechanical step `dt` the rotor's
+//! θ and θ' are held at their values at the step start (an explicit, first-order
+//! coupling in `dt`; the stiff pressure dynamics inside the step are integrated with
+//! adaptive sub-steps, so any `dt` from 1e-6 to 1e-3 s is stable).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::circuit::{Circuit, CircuitOutput, CircuitParams};
+use super::integrator::{Dirk, IntegratorError, OdeSystem, Stats, Workspace, difference_jacobian};
+use super::valve::Mode;
+
+/// The circuit with the rotor's motion frozen over a step.
+struct FrozenRotor<'a> {
+    circuit: &'a Circuit,
+    theta: f64,
+    omega: f64,
+    spool_target: f64,
+}
+
+impl OdeSystem for FrozenRotor<'_> {
+    fn dim(&self) -> usize {
+        self.circuit.layout.end
+    }
+    fn rhs(&self, _t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+        self.circuit.eval(
+            self.theta,
+            self.omega,
+            y.as_slice(),
+            self.spool_target,
+            dy.as_mut_slice(),
+        );
+    }
+    fn jacobian(&self, t: f64, y: &DVector<f64>, j: &mut DMatrix<f64>) {
+        let mut f0 = DVector::zeros(self.dim());
+        self.rhs(t, y, &mut f0);
+        difference_jacobian(self, t, y, &f0, j);
+    }
+    fn tolerance_scale(&self, i: usize) -> f64 {
+        self.circuit.layout.tolerance_scale(i)
+    }
+}
+
+/// The hydraulic actuator with its state, advanced one mechanical step at a time.
+pub struct Actuator {
+    circuit: Circuit,
+    y: DVector<f64>,
+    integrator: Dirk,
+    ws: Workspace,
+    h: f64,
+    spool_target: f64,
+    /// Integrator statistics so far.
+    pub stats: Stats,
+}
+
+impl Actuator {
+    /// An actuator resting in `mode`'s position.
+    pub fn new(params: CircuitParams, mode: Mode, integrator: Dirk, initial_step: f64) -> Self {
+        let circuit = Circuit::new(params, 0);
+        let mut y = DVector::zeros(circuit.layout.end);
+        circuit.initial_state(mode, y.as_mut_slice());
+        let ws = Workspace::new(circuit.layout.end);
+        Actuator {
+            circuit,
+            y,
+            integrator,
+            ws,
+            h: initial_step,
+            spool_target: mode.spool(),
+            stats: Stats::default(),
+        }
+    }
+
+    /// Commands a mode (the spool follows with its lag).
+    pub fn command(&mut self, mode: Mode) {
+        self.spool_target = mode.spool();
+        self.ws.invalidate();
+    }
+
+    /// The circuit's state (layout in [`Circuit::layout`]).
+    pub fn state(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+
+    /// The circuit.
+    pub fn circuit(&self) -> &Circuit {
+        &self.circuit
+    }
+
+    /// Advances from `t` over `dt` with the rotor at `theta` (rad) turning at `omega`
+    /// (rad/s), and returns the circuit's output (drive torque, flows) at the step end.
+    pub fn advance(
+        &mut self,
+        t: f64,
+        dt: f64,
+        theta: f64,
+        omega: f64,
+    ) -> Result<CircuitOutput, IntegratorError> {
+        let sys = FrozenRotor {
+            circuit: &self.circuit,
+            theta,
+            omega,
+            spool_target: self.spool_target,
+        };
+        self.integrator.advance_with(
+            &sys,
+            t,
+            &mut self.y,
+            t + dt,
+            &mut self.h,
+            &mut self.stats,
+            &mut self.ws,
+        )?;
+        let mut dy = vec![0.0; self.y.len()];
+        Ok(self
+            .circuit
+            .eval(theta, omega, self.y.as_slice(), self.spool_target, &mut dy))
+    }
+}
