@@ -9,7 +9,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use vvl::coupling::{Summary, run, summarise};
-use vvl::record::{run_csv, write_atomic};
+use vvl::record::{RecordTarget, record_run_to, run_csv, write_atomic};
 use vvl::scene::load_scene;
 
 use super::{EXIT_OK, EXIT_RUNTIME};
@@ -32,8 +32,14 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
     /// Write a Rerun recording (.rrd) to FILE.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "connect")]
     rrd: Option<PathBuf>,
+    /// Stream the recording to a running viewer (`rerun`) at ADDR = HOST[:PORT].
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1")]
+    connect: Option<String>,
+    /// Record every N-th output row (and the last) to keep recordings of long runs small.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    record_every: u64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -70,8 +76,13 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     if let Some(path) = &a.csv {
         write_atomic(path, run_csv(&output.samples).as_bytes())?;
     }
-    if let Some(path) = &a.rrd {
-        vvl::record::record_run_file(path, &scene, &output, &summary)?;
+    let target = match (&a.rrd, &a.connect) {
+        (Some(p), _) => Some(RecordTarget::File(p.clone())),
+        (None, Some(addr)) => Some(RecordTarget::Connect(addr.clone())),
+        (None, None) => None,
+    };
+    if let Some(t) = &target {
+        record_run_to(t, &scene, &output, &summary, a.record_every as usize)?;
     }
     if let Some(path) = &a.out {
         write_atomic(path, json.as_bytes())?;

@@ -7,6 +7,19 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 
+/// A temporary-file builder whose files get the permissions of an ordinary new file
+/// (0666 less the umask) instead of tempfile's private 0600.
+fn builder() -> tempfile::Builder<'static, 'static> {
+    let mut b = tempfile::Builder::new();
+    b.prefix(".vvl-").suffix(".partial");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        b.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    b
+}
+
 fn dir_of(path: &Path) -> &Path {
     path.parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -19,11 +32,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".vvl-")
-        .suffix(".partial")
-        .tempfile_in(dir_of(path))
-        .map_err(|e| err(&e))?;
+    let mut tmp = builder().tempfile_in(dir_of(path)).map_err(|e| err(&e))?;
     tmp.write_all(bytes).map_err(|e| err(&e))?;
     tmp.as_file().sync_all().map_err(|e| err(&e))?;
     tmp.persist(path).map_err(|e| err(&e.error))?;
@@ -40,9 +49,7 @@ pub struct Staged {
 impl Staged {
     /// Reserves a temporary path beside `target`.
     pub fn new(target: &Path) -> Result<Self> {
-        let temp = tempfile::Builder::new()
-            .prefix(".vvl-")
-            .suffix(".partial")
+        let temp = builder()
             .tempfile_in(dir_of(target))
             .map_err(|e| Error::Write {
                 path: target.to_path_buf(),

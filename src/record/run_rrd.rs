@@ -18,6 +18,12 @@
 //!
 //! The table load model has no mechanism bodies, so only the sprag cam and the retainer
 //! face are drawn; the contact geometry is that of the profile check at the current θ.
+//!
+//! Every `record_every`-th output row is recorded (and always the last one). A blueprint
+//! is sent with the recording: the mechanism view large on the left with the lift and
+//! the pressures below it; swing, lock state, torques and (tabbed) the event log and
+//! flows on the right; side panels collapsed; the time panel on `sim_time`, paused, with
+//! the first switch selected (command → response, or 0.5 s) and looping over it.
 
 use std::path::Path;
 
@@ -46,19 +52,133 @@ fn rotate(p: Vec2, a: f64) -> Vec2 {
     Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y)
 }
 
-/// Writes the recording of a run to `path` (staged, then renamed into place).
+/// Where a run's recording goes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RecordTarget {
+    /// An `.rrd` file (staged, then renamed into place).
+    File(std::path::PathBuf),
+    /// A running viewer's gRPC proxy, `HOST[:PORT]` (port 9876 by default).
+    Connect(String),
+}
+
+/// The application id of run recordings.
+pub const RUN_APP_ID: &str = "vvl_run";
+
+/// Records a run to `target`, every `record_every`-th output row.
+pub fn record_run_to(
+    target: &RecordTarget,
+    scene: &Scene,
+    out: &RunOutput,
+    summary: &Summary,
+    record_every: usize,
+) -> Result<()> {
+    let rec_id = format!("run-{}", scene.setup.name);
+    match target {
+        RecordTarget::File(path) => {
+            let (rec, staged) = open_recording(RUN_APP_ID, &rec_id, path)?;
+            record_run(&rec, scene, out, summary, record_every).map_err(|e| Error::Record {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+            finish_recording(rec, staged)
+        }
+        RecordTarget::Connect(addr) => {
+            let err = |e: &dyn std::fmt::Display| Error::Record {
+                path: addr.into(),
+                message: e.to_string(),
+            };
+            let host_port = if addr.contains(':') {
+                addr.clone()
+            } else {
+                format!("{addr}:9876")
+            };
+            let rec = rerun::RecordingStreamBuilder::new(RUN_APP_ID)
+                .recording_id(rec_id)
+                .connect_grpc_opts(format!("rerun+http://{host_port}/proxy"))
+                .map_err(|e| err(&e))?;
+            record_run(&rec, scene, out, summary, record_every).map_err(|e| err(&e))?;
+            rec.flush_blocking().map_err(|e| err(&e))
+        }
+    }
+}
+
+/// Writes the recording of a run to `path` (every output row).
 pub fn record_run_file(
     path: &Path,
     scene: &Scene,
     out: &RunOutput,
     summary: &Summary,
 ) -> Result<()> {
-    let (rec, staged) = open_recording("vvl_run", &format!("run-{}", scene.setup.name), path)?;
-    record_run(&rec, scene, out, summary).map_err(|e| Error::Record {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    finish_recording(rec, staged)
+    record_run_to(
+        &RecordTarget::File(path.to_path_buf()),
+        scene,
+        out,
+        summary,
+        1,
+    )
+}
+
+/// The layout an engineer wants for a run (see the module docs).
+pub fn run_blueprint(summary: &Summary) -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::components::{LoopMode, PanelState, PlayState};
+    use rerun::blueprint::{
+        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView, Tabs,
+        TextLogView, TimePanel, TimeSeriesView, Vertical,
+    };
+    use rerun::time::TimeInt;
+    let mechanism = Spatial2DView::new("mechanism")
+        .with_origin("/")
+        .with_contents([
+            "/mechanism/**",
+            "/contacts/**",
+            "/self_lock/patch",
+            "/self_lock/foot",
+        ]);
+    let lift = TimeSeriesView::new("valve lift, pivot (mm)")
+        .with_contents(["/plots/valve_lift_mm", "/plots/pivot_mm"]);
+    let pressures =
+        TimeSeriesView::new("pressures (MPa)").with_contents(["/plots/pressure_mpa/**"]);
+    let swing = TimeSeriesView::new("swing (deg)").with_contents(["/plots/swing_deg"]);
+    let lock = TimeSeriesView::new("lock state, margin (mm)")
+        .with_contents(["/self_lock/locked", "/self_lock/margin_mm"]);
+    let torques = TimeSeriesView::new("torques (N·m)").with_contents(["/plots/torque_nm/**"]);
+    let flows = TimeSeriesView::new("flows (l/min), valve")
+        .with_contents(["/plots/flow_lpm/**", "/plots/valve_mode"]);
+    let events = TextLogView::new("events").with_contents(["/events"]);
+    let left = Vertical::new([
+        ContainerLike::from(mechanism),
+        ContainerLike::from(Horizontal::new([
+            ContainerLike::from(lift),
+            ContainerLike::from(pressures),
+        ])),
+    ])
+    .with_row_shares([3.0, 2.0]);
+    let right = Vertical::new([
+        ContainerLike::from(swing),
+        ContainerLike::from(lock),
+        ContainerLike::from(torques),
+        ContainerLike::from(Tabs::new([
+            ContainerLike::from(events),
+            ContainerLike::from(flows),
+        ])),
+    ]);
+    let root = Horizontal::new([ContainerLike::from(left), ContainerLike::from(right)])
+        .with_column_shares([3.0, 2.0]);
+    let mut time = TimePanel::new()
+        .with_state(PanelState::Collapsed)
+        .with_timeline(SIM_TIME)
+        .with_play_state(PlayState::Paused);
+    if let Some(w) = summary.switches.first() {
+        let t1 = w.t_command_s + w.response_s.unwrap_or(0.5).max(0.05);
+        time = time
+            .with_time_selection(TimeInt::from_secs(w.t_command_s)..=TimeInt::from_secs(t1))
+            .with_loop_mode(LoopMode::Selection);
+    }
+    Blueprint::new(root)
+        .with_auto_views(false)
+        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+        .with_time_panel(time)
 }
 
 /// Logs a run to `rec`.
@@ -66,8 +186,17 @@ pub fn record_run(
     rec: &RecordingStream,
     scene: &Scene,
     out: &RunOutput,
-    _summary: &Summary,
+    summary: &Summary,
+    record_every: usize,
 ) -> std::result::Result<(), rerun::RecordingStreamError> {
+    run_blueprint(summary).send(
+        rec,
+        rerun::blueprint::BlueprintActivation {
+            make_active: true,
+            make_default: true,
+        },
+    )?;
+    let every = record_every.max(1);
     let chk = &scene.check;
     let mut strip: Vec<[f32; 2]> = scene
         .profile
@@ -85,7 +214,11 @@ pub fn record_run(
     let t = Vec2::new(-s.y, s.x);
     let corners = chk.map.corners();
     let mut events = out.events.iter().peekable();
+    let last = out.samples.len().saturating_sub(1);
     for (k, x) in out.samples.iter().enumerate() {
+        if k % every != 0 && k != last {
+            continue;
+        }
         rec.set_duration_secs(SIM_TIME, x.t);
         rec.set_time_sequence(STEP, k as i64);
         let q = chk.map.query(shift - x.theta);

@@ -9,3 +9,4 @@ mod hydraulics;
 mod invariances;
 mod recording;
 mod run_cli;
+mod screenshot;

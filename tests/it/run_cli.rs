@@ -373,3 +373,51 @@ fn run_recording_reads_back_and_matches_the_csv() {
     let times = &dump["values"]["plots/valve_lift_mm"]["time"]["sim_time"];
     assert!((times.as_array().unwrap().last().unwrap().as_f64().unwrap() - 0.2).abs() < 1e-9);
 }
+
+#[test]
+fn record_every_thins_the_recording_and_the_blueprint_ships_with_it() {
+    let Some(py) = rerun_python() else { return };
+    let dir = tempdir();
+    let rrd = dir.path().join("thin.rrd");
+    let r = run_args(&[
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--record-every",
+        "4",
+        "--set",
+        "sim.t_end_s=0.2",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let out = Command::new(&py)
+        .arg(repo().join("tools/rrd_read.py"))
+        .arg(&rrd)
+        .env("RERUN_ANALYTICS", "off")
+        .output()
+        .unwrap();
+    let dump: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // 801 output rows (0 … 0.2 s every 0.25 ms): rows 0, 4, …, 800.
+    assert_eq!(dump["entities"]["plots/swing_deg"]["rows"], 201);
+    // The blueprint store is in the same file: the layout and the time panel.
+    let print = Command::new(py.with_file_name("rerun"))
+        .args(["rrd", "stats"])
+        .arg(&rrd)
+        .env("CI", "1")
+        .output()
+        .unwrap();
+    let stats = String::from_utf8_lossy(&print.stdout);
+    assert!(
+        stats.contains("/time_panel") && stats.contains("/view/"),
+        "{stats}"
+    );
+    // --rrd and --connect exclude each other; --record-every 0 is refused.
+    assert_eq!(run_args(&["--rrd", "x.rrd", "--connect"]).code, 2);
+    assert_eq!(run_args(&["--record-every", "0"]).code, 2);
+}
+
+#[test]
+fn connect_to_a_missing_viewer_fails_cleanly() {
+    let r = run_args(&["--connect", "127.0.0.1:1", "--set", "sim.t_end_s=0.01"]);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(r.stderr.contains("127.0.0.1:1"), "{}", r.stderr);
+    assert!(!r.stderr.contains("panicked"));
+}
