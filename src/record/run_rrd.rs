@@ -7,8 +7,10 @@
 //! | `mechanism/sprag_cam` | Transform3D, rotation θ about z, each row |
 //! | `mechanism/retainer/face` | LineStrips2D: the face `p·s = h(θ)` |
 //! | `contacts/retainer_sprag/points`, `self_lock/patch` | Points2D: the contact set |
+//! | `contacts/retainer_sprag/force` | Arrows2D: the load force on the sprag cam at the contact (centre of the patch), [`FORCE_N_PER_MM`] N per mm of arrow |
 //! | `self_lock/foot` | Points2D: `h·s` |
-//! | `self_lock/locked`, `self_lock/margin_mm` | Scalars |
+//! | `self_lock/locked` | Scalars 0/1, and a StateChange (`locked`/`free`) when it changes |
+//! | `self_lock/margin_mm` | Scalars |
 //! | `plots/swing_deg`, `plots/pivot_mm`, `plots/valve_lift_mm` | Scalars |
 //! | `plots/pressure_mpa/{a1,a2,b1,b2}` | Scalars |
 //! | `plots/torque_nm/{drive,load_geometric}` | Scalars (the table load is geometric) |
@@ -28,8 +30,8 @@
 use std::path::Path;
 
 use rerun::{
-    Angle, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, Scalars, TextLog,
-    Transform3D,
+    Angle, Arrows2D, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, Scalars,
+    SeriesLines, StateChange, TextLog, Transform3D,
 };
 
 use super::{finish_recording, open_recording};
@@ -37,6 +39,9 @@ use crate::coupling::{RunOutput, Summary};
 use crate::error::{Error, Result};
 use crate::geometry::{Contact, Vec2, unit};
 use crate::scene::Scene;
+
+/// Scale of the force arrows: newtons per millimetre of arrow.
+pub const FORCE_N_PER_MM: f64 = 100.0;
 
 /// Name of the time timeline (seconds).
 pub const SIM_TIME: &str = "sim_time";
@@ -209,8 +214,23 @@ pub fn record_run(
         strip.push(first);
     }
     rec.log_static("mechanism/sprag_cam/outline", &LineStrips2D::new([strip]))?;
+    for (path, name) in [
+        ("plots/valve_lift_mm", "valve lift (mm)"),
+        ("plots/pivot_mm", "pivot (mm)"),
+        ("plots/swing_deg", "swing (deg)"),
+        ("plots/pressure_mpa/a1", "a1 (MPa)"),
+        ("plots/pressure_mpa/a2", "a2 (MPa)"),
+        ("plots/pressure_mpa/b1", "b1 (MPa)"),
+        ("plots/pressure_mpa/b2", "b2 (MPa)"),
+        ("plots/torque_nm/drive", "drive (N·m)"),
+        ("plots/torque_nm/load_geometric", "load, geometric (N·m)"),
+        ("self_lock/margin_mm", "lock margin (mm)"),
+    ] {
+        rec.log_static(path, &SeriesLines::new().with_names([name]))?;
+    }
     let shift = chk.params.shift;
     let s = unit(shift);
+    let mut was_locked: Option<bool> = None;
     let t = Vec2::new(-s.y, s.x);
     let corners = chk.map.corners();
     let mut events = out.events.iter().peekable();
@@ -242,6 +262,16 @@ pub fn record_run(
                 mm(rotate(corners[(e + 1) % corners.len()], x.theta)),
             ],
         };
+        let n = patch.len().max(1) as f32;
+        let centre = patch
+            .iter()
+            .fold([0.0f32, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
+        // The retainer pushes the cam towards its axis: −s.
+        let arrow = (s * (-x.force / FORCE_N_PER_MM)) * 1e-3;
+        rec.log(
+            "contacts/retainer_sprag/force",
+            &Arrows2D::from_vectors([mm(arrow)]).with_origins([centre]),
+        )?;
         rec.log(
             "contacts/retainer_sprag/points",
             &Points2D::new(patch.clone()),
@@ -253,6 +283,13 @@ pub fn record_run(
             "self_lock/locked",
             &Scalars::single(f64::from(u8::from(locked))),
         )?;
+        if was_locked != Some(locked) {
+            rec.log(
+                "self_lock/locked",
+                &StateChange::single(if locked { "locked" } else { "free" }),
+            )?;
+            was_locked = Some(locked);
+        }
         rec.log("self_lock/margin_mm", &Scalars::single(q.margin() * 1e3))?;
         rec.log("plots/swing_deg", &Scalars::single(x.theta.to_degrees()))?;
         rec.log("plots/pivot_mm", &Scalars::single(x.pivot * 1e3))?;

@@ -301,7 +301,12 @@ fn run_recording_reads_back_and_matches_the_csv() {
     let out = Command::new(&py)
         .arg(repo().join("tools/rrd_read.py"))
         .arg(&rrd)
-        .args(["--values", "plots/valve_lift_mm", "plots/swing_deg"])
+        .args([
+            "--values",
+            "plots/valve_lift_mm",
+            "plots/swing_deg",
+            "contacts/retainer_sprag/force",
+        ])
         .env("RERUN_ANALYTICS", "off")
         .output()
         .unwrap();
@@ -369,6 +374,31 @@ fn run_recording_reads_back_and_matches_the_csv() {
     assert_eq!(got.len(), lift.len());
     for (g, l) in got.iter().zip(&lift) {
         assert!((g - l).abs() < 1e-9 * l.abs().max(1.0), "{g} vs {l}");
+    }
+    // The force arrows are the logged load force at 100 N per mm.
+    let fcol = header.iter().position(|&c| c == "load_force_n").unwrap();
+    let force: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(fcol).unwrap().parse().unwrap())
+        .collect();
+    let arrows = dump["values"]["contacts/retainer_sprag/force"]["columns"]
+        .as_object()
+        .unwrap();
+    let vcol = arrows
+        .keys()
+        .find(|k| k.contains("vectors"))
+        .cloned()
+        .unwrap();
+    let vecs = arrows[&vcol].as_array().unwrap();
+    assert_eq!(vecs.len(), force.len());
+    for (v, f) in vecs.iter().zip(&force) {
+        let xy = &v[0];
+        let len = (xy[0].as_f64().unwrap().powi(2) + xy[1].as_f64().unwrap().powi(2)).sqrt();
+        assert!(
+            (len * vvl::record::FORCE_N_PER_MM - f).abs() < 1e-3 * f.max(1.0),
+            "{len} mm vs {f} N"
+        );
     }
     let times = &dump["values"]["plots/valve_lift_mm"]["time"]["sim_time"];
     assert!((times.as_array().unwrap().last().unwrap().as_f64().unwrap() - 0.2).abs() < 1e-9);
