@@ -36,8 +36,25 @@ pub fn swing_tick(theta_rad: f64) -> i64 {
     (theta_rad.to_degrees() * 1000.0).round() as i64
 }
 
-fn mm(p: Vec2) -> [f32; 2] {
+/// A point in metres as millimetres for the viewer.
+pub(super) fn mm(p: Vec2) -> [f32; 2] {
     [(p.x * 1e3) as f32, (p.y * 1e3) as f32]
+}
+
+/// The sprag cam's contact set at swing `theta` (world, mm): one corner or a facet's
+/// two ends.
+pub(super) fn contact_patch(
+    corners: &[Vec2],
+    q: &crate::geometry::Support,
+    theta: f64,
+) -> Vec<[f32; 2]> {
+    match q.contact {
+        Contact::Vertex(i) => vec![mm(rotate(corners[i], theta))],
+        Contact::Facet(e) => vec![
+            mm(rotate(corners[e], theta)),
+            mm(rotate(corners[(e + 1) % corners.len()], theta)),
+        ],
+    }
 }
 
 fn rotate(p: Vec2, a: f64) -> Vec2 {
@@ -77,15 +94,7 @@ pub fn record_check(
             "mechanism/retainer/face",
             &LineStrips2D::new([[mm(foot - t * half), mm(foot + t * half)]]),
         )?;
-        let patch: Vec<[f32; 2]> = match q.contact {
-            Contact::Vertex(i) => vec![mm(rotate(corners[i], theta))],
-            Contact::Facet(e) => {
-                vec![
-                    mm(rotate(corners[e], theta)),
-                    mm(rotate(corners[(e + 1) % corners.len()], theta)),
-                ]
-            }
-        };
+        let patch = contact_patch(corners, &q, theta);
         rec.log(
             "contacts/retainer_sprag/points",
             &Points2D::new(patch.clone()),

@@ -34,10 +34,11 @@ use rerun::{
     SeriesLines, StateChange, TextLog, Transform3D,
 };
 
+use super::check_rrd::{contact_patch, mm};
 use super::{finish_recording, open_recording};
 use crate::coupling::{RunOutput, Summary};
 use crate::error::{Error, Result};
-use crate::geometry::{Contact, Vec2, unit};
+use crate::geometry::{Vec2, unit};
 use crate::scene::Scene;
 
 /// Scale of the force arrows: newtons per millimetre of arrow.
@@ -47,15 +48,6 @@ pub const FORCE_N_PER_MM: f64 = 100.0;
 pub const SIM_TIME: &str = "sim_time";
 /// Name of the output row timeline.
 pub const STEP: &str = "step";
-
-fn mm(p: Vec2) -> [f32; 2] {
-    [(p.x * 1e3) as f32, (p.y * 1e3) as f32]
-}
-
-fn rotate(p: Vec2, a: f64) -> Vec2 {
-    let (s, c) = a.sin_cos();
-    Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y)
-}
 
 /// Where a run's recording goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -255,13 +247,7 @@ pub fn record_run(
             "mechanism/retainer/face",
             &LineStrips2D::new([[mm(foot - t * half), mm(foot + t * half)]]),
         )?;
-        let patch: Vec<[f32; 2]> = match q.contact {
-            Contact::Vertex(i) => vec![mm(rotate(corners[i], x.theta))],
-            Contact::Facet(e) => vec![
-                mm(rotate(corners[e], x.theta)),
-                mm(rotate(corners[(e + 1) % corners.len()], x.theta)),
-            ],
-        };
+        let patch = contact_patch(corners, &q, x.theta);
         let n = patch.len().max(1) as f32;
         let centre = patch
             .iter()

@@ -72,3 +72,37 @@ pub fn rerun_python() -> Option<PathBuf> {
     eprintln!("SKIPPED: rerun-sdk 0.36.3 not installed; run `bash .ci/run` once or set VVL_PYTHON");
     None
 }
+
+/// `rerun rrd verify FILE` with the reader's CLI; panics with its stderr on failure.
+pub fn rrd_verify(py: &Path, rrd: &Path) {
+    let v = Command::new(py.with_file_name("rerun"))
+        .args(["rrd", "verify"])
+        .arg(rrd)
+        .env("CI", "1")
+        .output()
+        .expect("rerun rrd verify");
+    assert!(
+        v.status.success(),
+        "rrd verify: {}",
+        String::from_utf8_lossy(&v.stderr)
+    );
+}
+
+/// `tools/rrd_read.py FILE --values …` parsed (see the tool's docs for the layout).
+pub fn rrd_read(py: &Path, rrd: &Path, values: &[&str]) -> serde_json::Value {
+    let mut cmd = Command::new(py);
+    cmd.arg(repo().join("tools/rrd_read.py")).arg(rrd);
+    if !values.is_empty() {
+        cmd.arg("--values").args(values);
+    }
+    let out = cmd
+        .env("RERUN_ANALYTICS", "off")
+        .output()
+        .expect("rrd_read.py");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("rrd_read.py JSON")
+}

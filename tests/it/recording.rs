@@ -1,8 +1,6 @@
 //! Recordings read back with the independent reader (rerun-sdk 0.36.3 from PyPI).
 
-use std::process::Command;
-
-use crate::common::{repo, rerun_python, tempdir, vvl};
+use crate::common::{rerun_python, rrd_read, rrd_verify, tempdir, vvl};
 
 #[test]
 fn check_recording_reads_back_with_the_documented_entities() {
@@ -25,38 +23,18 @@ fn check_recording_reads_back_with_the_documented_entities() {
     assert_eq!(samples.len(), 211);
 
     // `rerun rrd verify` passes.
-    let rerun_cli = py.with_file_name("rerun");
-    let v = Command::new(&rerun_cli)
-        .args(["rrd", "verify"])
-        .arg(&rrd)
-        .env("CI", "1")
-        .output()
-        .expect("rerun rrd verify");
-    assert!(
-        v.status.success(),
-        "rrd verify: {}",
-        String::from_utf8_lossy(&v.stderr)
-    );
+    rrd_verify(&py, &rrd);
 
-    let out = Command::new(&py)
-        .arg(repo().join("tools/rrd_read.py"))
-        .arg(&rrd)
-        .args([
-            "--values",
+    let dump = rrd_read(
+        &py,
+        &rrd,
+        &[
             "plots/retainer_mm",
             "plots/arm_mm",
             "self_lock/locked",
             "self_lock/foot",
-        ])
-        .env("RERUN_ANALYTICS", "off")
-        .output()
-        .expect("rrd_read.py");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
-    let dump: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let ents = dump["entities"].as_object().unwrap();
     for p in [
         "mechanism/sprag_cam/outline",

@@ -3,7 +3,7 @@
 
 use std::process::Command;
 
-use crate::common::{Run, repo, rerun_python, tempdir, vvl, write};
+use crate::common::{Run, repo, rerun_python, rrd_read, rrd_verify, tempdir, vvl, write};
 
 const SCENE: &str = "scenes/reference.json";
 
@@ -291,31 +291,16 @@ fn run_recording_reads_back_and_matches_the_csv() {
         "sim.t_end_s=0.2",
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let v = Command::new(py.with_file_name("rerun"))
-        .args(["rrd", "verify"])
-        .arg(&rrd)
-        .env("CI", "1")
-        .output()
-        .unwrap();
-    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
-    let out = Command::new(&py)
-        .arg(repo().join("tools/rrd_read.py"))
-        .arg(&rrd)
-        .args([
-            "--values",
+    rrd_verify(&py, &rrd);
+    let dump = rrd_read(
+        &py,
+        &rrd,
+        &[
             "plots/valve_lift_mm",
             "plots/swing_deg",
             "contacts/retainer_sprag/force",
-        ])
-        .env("RERUN_ANALYTICS", "off")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
     );
-    let dump: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let ents = dump["entities"].as_object().unwrap();
     for p in [
         "mechanism/sprag_cam/outline",
@@ -418,13 +403,7 @@ fn record_every_thins_the_recording_and_the_blueprint_ships_with_it() {
         "sim.t_end_s=0.2",
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let out = Command::new(&py)
-        .arg(repo().join("tools/rrd_read.py"))
-        .arg(&rrd)
-        .env("RERUN_ANALYTICS", "off")
-        .output()
-        .unwrap();
-    let dump: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let dump = rrd_read(&py, &rrd, &[]);
     // 801 output rows (0 … 0.2 s every 0.25 ms): rows 0, 4, …, 800.
     assert_eq!(dump["entities"]["plots/swing_deg"]["rows"], 201);
     // The blueprint store is in the same file: the layout and the time panel.
