@@ -359,20 +359,16 @@ fn limits(setup: &RunSetup, s: &Sample) -> Option<Divergence> {
 
 fn log_events(setup: &RunSetup, prev: Option<&Sample>, s: &Sample, events: &mut Vec<Event>) {
     let Some(p) = prev else { return };
-    if p.check >= 0.5 && s.check < 0.5 {
+    // The check valve counts as closed below half its opening.
+    let (was_open, open) = (p.check >= 0.5, s.check >= 0.5);
+    if was_open != open {
         events.push(Event {
             t_s: s.t,
-            kind: "check_valve_closed",
-            detail: format!(
-                "b1 at {:.3} MPa, line B at {:.3} MPa",
-                s.chambers[2] * 1e-6,
-                s.lines[1] * 1e-6
-            ),
-        });
-    } else if p.check < 0.5 && s.check >= 0.5 {
-        events.push(Event {
-            t_s: s.t,
-            kind: "check_valve_opened",
+            kind: if open {
+                "check_valve_opened"
+            } else {
+                "check_valve_closed"
+            },
             detail: format!(
                 "b1 at {:.3} MPa, line B at {:.3} MPa",
                 s.chambers[2] * 1e-6,
