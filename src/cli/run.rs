@@ -34,8 +34,8 @@ pub struct RunArgs {
     /// Write a Rerun recording (.rrd) to FILE.
     #[arg(long, value_name = "FILE", conflicts_with = "connect")]
     rrd: Option<PathBuf>,
-    /// Stream the recording to a running viewer (`rerun`) at ADDR = HOST[:PORT].
-    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1")]
+    /// Stream the recording to a running viewer (`rerun`): `--connect` or `--connect=HOST[:PORT]`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = "127.0.0.1")]
     connect: Option<String>,
     /// Record every N-th output row (and the last) to keep recordings of long runs small.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]

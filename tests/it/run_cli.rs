@@ -425,7 +425,7 @@ fn record_every_thins_the_recording_and_the_blueprint_ships_with_it() {
 
 #[test]
 fn connect_to_a_missing_viewer_fails_cleanly() {
-    let r = run_args(&["--connect", "127.0.0.1:1", "--set", "sim.t_end_s=0.01"]);
+    let r = run_args(&["--connect=127.0.0.1:1", "--set", "sim.t_end_s=0.01"]);
     assert_eq!(r.code, 3, "{}", r.stderr);
     assert!(r.stderr.contains("127.0.0.1:1"), "{}", r.stderr);
     assert!(!r.stderr.contains("panicked"));
