@@ -540,3 +540,47 @@ fn actuator_is_stable_at_any_mechanical_step() {
         );
     }
 }
+
+#[test]
+fn optional_states_keep_the_balance_and_act_as_expected() {
+    // Pump resistance adds a supply-line state; without conduit inertance the conduit
+    // flows are algebraic. Both keep the volume balance, and a weaker supply switches
+    // more slowly.
+    let (_, base_out, base) = simulate(&["sim.t_end_s=0.7"]);
+    let (sc, out, s) = simulate(&[
+        "sim.t_end_s=0.7",
+        "hydraulics.pump_resistance_mpa_per_lpm=0.05",
+    ]);
+    let layout = vvl::hydraulics::Layout::new(&sc.setup.circuit, 2);
+    assert!(layout.supply_line.is_some());
+    assert!(
+        s.volume_residual_relative < 1e-9,
+        "{}",
+        s.volume_residual_relative
+    );
+    let (r0, r1) = (
+        base.switches[0].response_s.unwrap(),
+        s.switches[0].response_s.unwrap(),
+    );
+    assert!(r1 > r0, "pump resistance: {r1} s vs {r0} s");
+    assert!(
+        out.samples
+            .iter()
+            .all(|x| x.chambers.iter().all(|p| p.is_finite()))
+    );
+
+    let (sc2, out2, s2) = simulate(&["sim.t_end_s=0.7", "hydraulics.conduit.inertance=false"]);
+    let layout2 = vvl::hydraulics::Layout::new(&sc2.setup.circuit, 2);
+    assert!(layout2.conduits.is_none());
+    assert_eq!(layout2.end + 2, layout_end_with_conduits(&sc2));
+    assert!(s2.volume_residual_relative < 1e-9);
+    let d = max_diff_on_common_times(&swing(&base_out), &swing(&out2));
+    // The conduits' ~10 ms inertance matters little to the swing (< 1°).
+    assert!(d < 1.0, "inertance on/off differ by {d}°");
+}
+
+fn layout_end_with_conduits(sc: &Scene) -> usize {
+    let mut p = sc.setup.circuit.clone();
+    p.conduit_inertance = true;
+    vvl::hydraulics::Layout::new(&p, 2).end
+}
