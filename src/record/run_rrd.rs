@@ -223,6 +223,8 @@ pub fn record_run(
     let shift = chk.params.shift;
     let s = unit(shift);
     let mut was_locked: Option<bool> = None;
+    let (mut times, mut steps) = (Vec::new(), Vec::new());
+    let mut series: Vec<Vec<f64>> = vec![Vec::new(); SERIES.len()];
     let t = Vec2::new(-s.y, s.x);
     let corners = chk.map.corners();
     let mut events = out.events.iter().peekable();
@@ -265,10 +267,6 @@ pub fn record_run(
         rec.log("self_lock/patch", &Points2D::new(patch))?;
         rec.log("self_lock/foot", &Points2D::new([mm(foot)]))?;
         let locked = q.locked(chk.params.min_facet_width);
-        rec.log(
-            "self_lock/locked",
-            &Scalars::single(f64::from(u8::from(locked))),
-        )?;
         if was_locked != Some(locked) {
             rec.log(
                 "self_lock/locked",
@@ -276,34 +274,30 @@ pub fn record_run(
             )?;
             was_locked = Some(locked);
         }
-        rec.log("self_lock/margin_mm", &Scalars::single(q.margin() * 1e3))?;
-        rec.log("plots/swing_deg", &Scalars::single(x.theta.to_degrees()))?;
-        rec.log("plots/pivot_mm", &Scalars::single(x.pivot * 1e3))?;
-        rec.log("plots/valve_lift_mm", &Scalars::single(x.valve_lift * 1e3))?;
-        for (name, p) in ["a1", "a2", "b1", "b2"].iter().zip(x.chambers) {
-            rec.log(
-                format!("plots/pressure_mpa/{name}"),
-                &Scalars::single(p * 1e-6),
-            )?;
-        }
-        rec.log("plots/torque_nm/drive", &Scalars::single(x.torque_drive))?;
-        rec.log(
-            "plots/torque_nm/load_geometric",
-            &Scalars::single(x.torque_load),
-        )?;
+        times.push(x.t);
+        steps.push(k as i64);
         let f = &x.out.flows;
-        for (name, q) in [
-            ("A", f.port_a),
-            ("B", f.port_b),
-            ("C", f.port_c),
-            ("leak", f.leakage),
-        ] {
-            rec.log(
-                format!("plots/flow_lpm/{name}"),
-                &Scalars::single(q * 60_000.0),
-            )?;
+        let values = [
+            f64::from(u8::from(locked)),
+            q.margin() * 1e3,
+            x.theta.to_degrees(),
+            x.pivot * 1e3,
+            x.valve_lift * 1e3,
+            x.chambers[0] * 1e-6,
+            x.chambers[1] * 1e-6,
+            x.chambers[2] * 1e-6,
+            x.chambers[3] * 1e-6,
+            x.torque_drive,
+            x.torque_load,
+            f.port_a * 60_000.0,
+            f.port_b * 60_000.0,
+            f.port_c * 60_000.0,
+            f.leakage * 60_000.0,
+            x.spool,
+        ];
+        for (col, v) in series.iter_mut().zip(values) {
+            col.push(v);
         }
-        rec.log("plots/valve_mode", &Scalars::single(x.spool))?;
         while events.peek().is_some_and(|e| e.t_s <= x.t) {
             if let Some(e) = events.next() {
                 rec.log(
@@ -319,5 +313,37 @@ pub fn record_run(
             &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
         )?;
     }
+    // The scalar series go as columns, one chunk per entity: far cheaper than a `log`
+    // call per row and series.
+    for (path, col) in SERIES.iter().zip(series) {
+        rec.send_columns(
+            *path,
+            [
+                rerun::TimeColumn::new_duration_secs(SIM_TIME, times.iter().copied()),
+                rerun::TimeColumn::new_sequence(STEP, steps.iter().copied()),
+            ],
+            Scalars::new(col).columns_of_unit_batches()?,
+        )?;
+    }
     Ok(())
 }
+
+/// The scalar series, in the order `record_run` fills them.
+const SERIES: [&str; 16] = [
+    "self_lock/locked",
+    "self_lock/margin_mm",
+    "plots/swing_deg",
+    "plots/pivot_mm",
+    "plots/valve_lift_mm",
+    "plots/pressure_mpa/a1",
+    "plots/pressure_mpa/a2",
+    "plots/pressure_mpa/b1",
+    "plots/pressure_mpa/b2",
+    "plots/torque_nm/drive",
+    "plots/torque_nm/load_geometric",
+    "plots/flow_lpm/A",
+    "plots/flow_lpm/B",
+    "plots/flow_lpm/C",
+    "plots/flow_lpm/leak",
+    "plots/valve_mode",
+];
