@@ -224,6 +224,9 @@ pub fn record_run(
     let s = unit(shift);
     let mut was_locked: Option<bool> = None;
     let (mut times, mut steps) = (Vec::new(), Vec::new());
+    let (mut rotations, mut faces, mut feet) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut arrows, mut arrow_origins) = (Vec::new(), Vec::new());
+    let (mut patches, mut patch_lengths) = (Vec::new(), Vec::new());
     let mut series: Vec<Vec<f64>> = vec![Vec::new(); SERIES.len()];
     let t = Vec2::new(-s.y, s.x);
     let corners = chk.map.corners();
@@ -236,36 +239,24 @@ pub fn record_run(
         rec.set_duration_secs(SIM_TIME, x.t);
         rec.set_time_sequence(STEP, k as i64);
         let q = chk.map.query(shift - x.theta);
-        rec.log(
-            "mechanism/sprag_cam",
-            &Transform3D::from_rotation(RotationAxisAngle::new(
-                [0.0, 0.0, 1.0],
-                Angle::from_radians(x.theta as f32),
-            )),
-        )?;
+        rotations.push(RotationAxisAngle::new(
+            [0.0, 0.0, 1.0],
+            Angle::from_radians(x.theta as f32),
+        ));
         let foot = s * q.h;
         let half = super::FACE_HALF_LENGTH_MM * 1e-3;
-        rec.log(
-            "mechanism/retainer/face",
-            &LineStrips2D::new([[mm(foot - t * half), mm(foot + t * half)]]),
-        )?;
+        faces.push([mm(foot - t * half), mm(foot + t * half)]);
         let patch = contact_patch(corners, &q, x.theta);
         let n = patch.len().max(1) as f32;
         let centre = patch
             .iter()
             .fold([0.0f32, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
         // The retainer pushes the cam towards its axis: −s.
-        let arrow = (s * (-x.force / FORCE_N_PER_MM)) * 1e-3;
-        rec.log(
-            "contacts/retainer_sprag/force",
-            &Arrows2D::from_vectors([mm(arrow)]).with_origins([centre]),
-        )?;
-        rec.log(
-            "contacts/retainer_sprag/points",
-            &Points2D::new(patch.clone()),
-        )?;
-        rec.log("self_lock/patch", &Points2D::new(patch))?;
-        rec.log("self_lock/foot", &Points2D::new([mm(foot)]))?;
+        arrows.push(mm((s * (-x.force / FORCE_N_PER_MM)) * 1e-3));
+        arrow_origins.push(centre);
+        patch_lengths.push(patch.len());
+        patches.extend(patch);
+        feet.push(mm(foot));
         let locked = q.locked(chk.params.min_facet_width);
         if was_locked != Some(locked) {
             rec.log(
@@ -313,18 +304,48 @@ pub fn record_run(
             &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
         )?;
     }
-    // The scalar series go as columns, one chunk per entity: far cheaper than a `log`
-    // call per row and series.
+    // Everything per row goes as columns, one chunk per entity: far cheaper than a
+    // `log` call per row and entity.
+    let index = || {
+        [
+            rerun::TimeColumn::new_duration_secs(SIM_TIME, times.iter().copied()),
+            rerun::TimeColumn::new_sequence(STEP, steps.iter().copied()),
+        ]
+    };
     for (path, col) in SERIES.iter().zip(series) {
+        rec.send_columns(*path, index(), Scalars::new(col).columns_of_unit_batches()?)?;
+    }
+    rec.send_columns(
+        "mechanism/sprag_cam",
+        index(),
+        Transform3D::update_fields()
+            .with_many_rotation_axis_angle(rotations)
+            .columns_of_unit_batches()?,
+    )?;
+    rec.send_columns(
+        "mechanism/retainer/face",
+        index(),
+        LineStrips2D::new(faces).columns_of_unit_batches()?,
+    )?;
+    rec.send_columns(
+        "contacts/retainer_sprag/force",
+        index(),
+        Arrows2D::from_vectors(arrows)
+            .with_origins(arrow_origins)
+            .columns_of_unit_batches()?,
+    )?;
+    for path in ["contacts/retainer_sprag/points", "self_lock/patch"] {
         rec.send_columns(
-            *path,
-            [
-                rerun::TimeColumn::new_duration_secs(SIM_TIME, times.iter().copied()),
-                rerun::TimeColumn::new_sequence(STEP, steps.iter().copied()),
-            ],
-            Scalars::new(col).columns_of_unit_batches()?,
+            path,
+            index(),
+            Points2D::new(patches.iter().copied()).columns(patch_lengths.iter().copied())?,
         )?;
     }
+    rec.send_columns(
+        "self_lock/foot",
+        index(),
+        Points2D::new(feet).columns_of_unit_batches()?,
+    )?;
     Ok(())
 }
 
