@@ -1,6 +1,8 @@
 //! The valve-train mechanism (SPEC §2, issue 4 — in progress): cam lobes from lift
-//! tables so far; the rapier bodies, joints and contacts are not built yet.
+//! tables and a rapier cam–tappet rig that checks the contact settings; the full
+//! mechanism (intermediate cam, retainer, sprag cam) is not built yet.
 
+pub mod cam_tappet;
 mod lobe;
 mod spline;
 

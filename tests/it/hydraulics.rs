@@ -416,7 +416,7 @@ fn single_step(from: &str, to: &str) -> bool {
         "middle" => 1,
         _ => 2,
     };
-    (rank(from) - rank(to) as i32).abs() == 1
+    (rank(from) - rank(to)).abs() == 1
 }
 
 #[test]

@@ -1,0 +1,257 @@
+//! A cam driving a flat tappet in rapier2d-f64: the contact settings of
+//! NOTES-rapier checked in our code before the full mechanism is built (issue 4).
+//!
+//! The camshaft is a velocity-driven kinematic body turning at ω about its axis (its
+//! centre of mass put on the axis with additional mass properties, or the axis would
+//! orbit); the lobe is a convex polygon from [`super::flat_follower_outline`]; the
+//! tappet is a dynamic body on a prismatic joint along −y with a half-space face (normal
+//! +y), pushed up by a spring `F = F₀ + k·x` evaluated at mid-step (`x + ẋ·dt/2`, which
+//! removes the `k·v·dt/2` bias of a start-of-step force). Analytic reference: the lift
+//! `x(t) = L(ωt + π/2)` (the cam's support towards −y) and the contact force
+//! `F_c = F₀ + k·x + m·ẍ`, `ẍ = ω²·L''`.
+//!
+//! Contact settings (each a named field of [`RigSettings`]): stiff contact softness
+//! (natural frequency in the kHz, damping ratio 1; rapier's default of 30 Hz lets the
+//! contact sink by millimetres), no contact recycling (it reuses contact geometry over
+//! degrees of cam rotation), one solver iteration.
+
+use rapier2d_f64::na::Unit;
+use rapier2d_f64::prelude::*;
+
+use super::lobe::LiftTable;
+use crate::geometry::Vec2;
+
+/// Settings of the rig (SI); defaults in each field's doc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigSettings {
+    /// Step length (s). Default 1e-4.
+    pub dt: f64,
+    /// Contact natural frequency (Hz). Default 20 000 (NOTES-rapier: 10–30 kHz).
+    pub contact_frequency_hz: f64,
+    /// Contact damping ratio. Default 1.
+    pub contact_damping_ratio: f64,
+    /// Contact recycling (reuse of contact geometry). Default false.
+    pub contact_recycling: bool,
+    /// Solver iterations. Default 1.
+    pub solver_iterations: usize,
+}
+
+impl Default for RigSettings {
+    fn default() -> Self {
+        Self {
+            dt: 1e-4,
+            contact_frequency_hz: 20_000.0,
+            contact_damping_ratio: 1.0,
+            contact_recycling: false,
+            solver_iterations: 1,
+        }
+    }
+}
+
+/// The tappet and its spring (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tappet {
+    /// Moving mass (kg).
+    pub mass_kg: f64,
+    /// Spring rate (N/m).
+    pub rate_n_m: f64,
+    /// Preload at zero lift (N).
+    pub preload_n: f64,
+}
+
+/// The cam–tappet rig.
+pub struct CamTappetRig {
+    world: PhysicsWorld,
+    cam: ColliderHandle,
+    tappet_collider: ColliderHandle,
+    tappet: RigidBodyHandle,
+    base_radius: f64,
+    spring: Tappet,
+    /// Simulated time (s).
+    pub t: f64,
+}
+
+impl CamTappetRig {
+    /// Builds the rig: lobe outline (cam frame, m), base radius (m), cam speed (rad/s),
+    /// the tappet's initial lift (m) and speed (m/s, downwards) — start it on the cam
+    /// (from [`analytic_motion`]), or the first step resolves a penetration.
+    pub fn new(
+        outline: &[Vec2],
+        base_radius: f64,
+        omega: f64,
+        spring: Tappet,
+        initial: (f64, f64),
+        s: RigSettings,
+    ) -> Option<Self> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        let ip = &mut world.integration_parameters;
+        ip.dt = s.dt;
+        ip.contact_softness =
+            SpringCoefficients::new(s.contact_frequency_hz, s.contact_damping_ratio);
+        ip.static_contact_softness = ip.contact_softness;
+        ip.contact_recycling = s.contact_recycling;
+        ip.num_solver_iterations = s.solver_iterations;
+
+        let cam_body = world.bodies.insert(
+            RigidBodyBuilder::kinematic_velocity_based()
+                .angvel(omega)
+                .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, 1.0)),
+        );
+        let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
+        let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
+        let cam = world.colliders.insert_with_parent(
+            ColliderBuilder::new(SharedShape::new(poly))
+                .density(0.0)
+                .friction(0.0),
+            cam_body,
+            &mut world.bodies,
+        );
+        let ground = world.bodies.insert(RigidBodyBuilder::fixed());
+        let tappet = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(0.0, -base_radius - initial.0))
+                .linvel(Vector::new(0.0, -initial.1))
+                .lock_rotations()
+                .additional_mass_properties(MassProperties::new(Vector::ZERO, spring.mass_kg, 1.0)),
+        );
+        let tappet_collider = world.colliders.insert_with_parent(
+            ColliderBuilder::halfspace(Unit::new_unchecked(Vector::new(0.0, 1.0)))
+                .density(0.0)
+                .friction(0.0),
+            tappet,
+            &mut world.bodies,
+        );
+        let joint = PrismaticJointBuilder::new(Vector::new(0.0, 1.0))
+            .local_anchor1(Vector::new(0.0, -base_radius))
+            .local_anchor2(Vector::ZERO);
+        world.impulse_joints.insert(ground, tappet, joint, true);
+        Some(Self {
+            world,
+            cam,
+            tappet_collider,
+            tappet,
+            base_radius,
+            spring,
+            t: 0.0,
+        })
+    }
+
+    /// Lift of the tappet (m, downwards from the base circle).
+    pub fn lift(&self) -> f64 {
+        -(self.world.bodies[self.tappet].translation().y + self.base_radius)
+    }
+
+    /// One step; returns the contact normal force of the step (N).
+    pub fn step(&mut self) -> f64 {
+        let dt = self.world.integration_parameters.dt;
+        let body = &mut self.world.bodies[self.tappet];
+        let x = -(body.translation().y + self.base_radius);
+        let v = -body.linvel().y;
+        let f = self.spring.preload_n + self.spring.rate_n_m * (x + 0.5 * v * dt);
+        body.reset_forces(true);
+        body.add_force(Vector::new(0.0, f), true);
+        self.world.step();
+        self.t += dt;
+        self.world
+            .narrow_phase
+            .contact_pair(self.cam, self.tappet_collider)
+            .map_or(0.0, |p| p.total_impulse_magnitude() / dt)
+    }
+}
+
+/// The analytic lift (m) and lift speed (m/s) at time `t`.
+pub fn analytic_motion(table: &LiftTable, omega: f64, t: f64) -> (f64, f64) {
+    let (l, l1, _) = table.eval(omega * t + std::f64::consts::FRAC_PI_2);
+    (l, omega * l1)
+}
+
+/// The analytic lift (m) and contact force (N) at time `t`.
+pub fn analytic(table: &LiftTable, omega: f64, spring: Tappet, t: f64) -> (f64, f64) {
+    let (l, _, l2) = table.eval(omega * t + std::f64::consts::FRAC_PI_2);
+    (
+        l,
+        spring.preload_n + spring.rate_n_m * l + spring.mass_kg * omega * omega * l2,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mechanism::flat_follower_outline;
+    use std::f64::consts::TAU;
+
+    /// Max lift error (m) and 0.5 ms-filtered force RMS error (relative) over one cam
+    /// revolution of NOTES-rapier's rig with `settings`.
+    fn rig_errors(settings: RigSettings) -> (f64, f64) {
+        let n = 720;
+        let beta = 120f64.to_radians();
+        let angle: Vec<f64> = (0..n).map(|k| k as f64 * TAU / n as f64).collect();
+        let lift: Vec<f64> = angle
+            .iter()
+            .map(|&a| {
+                let u = if a < beta {
+                    a / beta
+                } else if a < 2.0 * beta {
+                    2.0 - a / beta
+                } else {
+                    0.0
+                };
+                8e-3 * (u - (TAU * u).sin() / TAU)
+            })
+            .collect();
+        let table = LiftTable::new("cycloidal", angle, lift).unwrap();
+        let outline = flat_follower_outline(&table, 15e-3, 3607).unwrap();
+        let omega = 1000.0 / 60.0 * TAU;
+        let spring = Tappet {
+            mass_kg: 0.05,
+            rate_n_m: 30e3,
+            preload_n: 200.0,
+        };
+        let start = analytic_motion(&table, omega, 0.0);
+        let mut rig = CamTappetRig::new(&outline, 15e-3, omega, spring, start, settings).unwrap();
+        let steps = (TAU / omega / settings.dt).round() as usize;
+        let mut max_lift_err = 0.0f64;
+        let mut forces = Vec::new();
+        let started = std::time::Instant::now();
+        for _ in 0..steps {
+            let f = rig.step();
+            let (l, fa) = analytic(&table, omega, spring, rig.t);
+            max_lift_err = max_lift_err.max((rig.lift() - l).abs());
+            forces.push((f, fa));
+        }
+        let per_step = started.elapsed().as_secs_f64() / steps as f64;
+        let k = ((0.5e-3 / settings.dt).round() as usize).max(1);
+        let (mut sq, mut sq_ref) = (0.0, 0.0);
+        for w in forces.windows(k) {
+            let f = w.iter().map(|x| x.0).sum::<f64>() / k as f64;
+            let fa = w[k / 2].1;
+            sq += (f - fa).powi(2);
+            sq_ref += fa * fa;
+        }
+        let rms = (sq / sq_ref).sqrt();
+        eprintln!(
+            "{settings:?}: max lift error {max_lift_err:e} m, force RMS error {rms:e}, {per_step:e} s/step"
+        );
+        (max_lift_err, rms)
+    }
+
+    #[test]
+    fn stiff_settings_follow_the_analytic_cam_law() {
+        let (lift, force) = rig_errors(RigSettings::default());
+        assert!(lift < 5e-6, "lift error {lift:e} m");
+        assert!(force < 0.01, "force RMS error {force}");
+    }
+
+    #[test]
+    fn rapier_default_contact_settings_are_far_off() {
+        // rapier's defaults: 30 Hz, ζ = 10, contact recycling on (NOTES-rapier: mm errors).
+        let (lift, _) = rig_errors(RigSettings {
+            contact_frequency_hz: 30.0,
+            contact_damping_ratio: 10.0,
+            contact_recycling: true,
+            ..RigSettings::default()
+        });
+        assert!(lift > 1e-4, "defaults unexpectedly accurate: {lift:e} m");
+    }
+}
