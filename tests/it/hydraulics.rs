@@ -411,10 +411,12 @@ fn scipy_radau_reference_agrees_with_the_simulator() {
 }
 
 fn single_step(from: &str, to: &str) -> bool {
-    let rank = |m: &str| match m {
-        "high" => 0,
-        "middle" => 1,
-        _ => 2,
+    let rank = |m: &str| -> i32 {
+        match m {
+            "high" => 0,
+            "middle" => 1,
+            _ => 2,
+        }
     };
     (rank(from) - rank(to)).abs() == 1
 }
