@@ -5,6 +5,7 @@
 pub mod cam_tappet;
 mod lobe;
 mod spline;
+pub mod sprag_retainer;
 
 pub use lobe::{LiftTable, LobeError, flat_follower_outline, min_curvature_radius};
 pub use spline::PeriodicSpline;

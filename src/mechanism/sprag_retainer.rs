@@ -1,0 +1,217 @@
+//! The sprag cam under the retainer face in rapier2d-f64: the contact-derived load
+//! torque (SPEC §2) checked against the geometric `F·x(θ)` of the profile check, the
+//! quasi-static sweep of issue 4, before the whole mechanism exists.
+//!
+//! The sprag cam is a velocity-driven kinematic body turning slowly about its axis (the
+//! origin, centre of mass put there); the retainer is a dynamic body on a prismatic
+//! joint along the shift direction `s`, its face a half-space with outward normal `−s`,
+//! pressed onto the cam by a constant force `F`. Each step the load torque on the cam is
+//! `Σ (p − axis) × f` over the solver contact points, `f` = the point's normal impulse
+//! divided by the step along the manifold normal; points that carry no impulse
+//! (speculative: predicted, not touching) contribute nothing and are excluded.
+
+use rapier2d_f64::na::Unit;
+use rapier2d_f64::prelude::*;
+
+use super::cam_tappet::RigSettings;
+use crate::geometry::{Vec2, unit};
+
+/// The rig.
+pub struct SpragRetainerRig {
+    world: PhysicsWorld,
+    cam: ColliderHandle,
+    face: ColliderHandle,
+    retainer: RigidBodyHandle,
+    shift: Vec2,
+    force: f64,
+    /// Simulated time (s).
+    pub t: f64,
+}
+
+impl SpragRetainerRig {
+    /// Builds the rig: sprag outline (cam frame, m), world shift direction (rad), the
+    /// cam's initial angle and speed (rad, rad/s), the retainer's start height `h0` (m,
+    /// its face on the cam: the support at the initial angle) and the pressing force (N).
+    pub fn new(
+        outline: &[Vec2],
+        shift: f64,
+        theta0: f64,
+        omega: f64,
+        h0: f64,
+        force: f64,
+        settings: RigSettings,
+    ) -> Option<Self> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        let ip = &mut world.integration_parameters;
+        ip.dt = settings.dt;
+        ip.contact_softness = SpringCoefficients::new(
+            settings.contact_frequency_hz,
+            settings.contact_damping_ratio,
+        );
+        ip.static_contact_softness = ip.contact_softness;
+        ip.contact_recycling = settings.contact_recycling;
+        ip.num_solver_iterations = settings.solver_iterations;
+        let s = unit(shift);
+        let cam_body = world.bodies.insert(
+            RigidBodyBuilder::kinematic_velocity_based()
+                .rotation(theta0)
+                .angvel(omega)
+                .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, 1.0)),
+        );
+        let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
+        let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
+        let cam = world.colliders.insert_with_parent(
+            ColliderBuilder::new(SharedShape::new(poly))
+                .density(0.0)
+                .friction(0.0),
+            cam_body,
+            &mut world.bodies,
+        );
+        let ground = world.bodies.insert(RigidBodyBuilder::fixed());
+        let retainer = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(Vector::new(s.x * h0, s.y * h0))
+                .lock_rotations()
+                .additional_mass_properties(MassProperties::new(Vector::ZERO, 0.05, 1.0)),
+        );
+        let face = world.colliders.insert_with_parent(
+            ColliderBuilder::halfspace(Unit::new_unchecked(Vector::new(-s.x, -s.y)))
+                .density(0.0)
+                .friction(0.0),
+            retainer,
+            &mut world.bodies,
+        );
+        world.impulse_joints.insert(
+            ground,
+            retainer,
+            PrismaticJointBuilder::new(Vector::new(s.x, s.y)).local_anchor2(Vector::ZERO),
+            true,
+        );
+        Some(Self {
+            world,
+            cam,
+            face,
+            retainer,
+            shift: s,
+            force,
+            t: 0.0,
+        })
+    }
+
+    /// The retainer face's distance from the axis along the shift direction (m).
+    pub fn retainer_h(&self) -> f64 {
+        let p = self.world.bodies[self.retainer].translation();
+        p.x * self.shift.x + p.y * self.shift.y
+    }
+
+    /// One step; returns the contact-derived load torque on the sprag cam (N·m).
+    pub fn step(&mut self) -> f64 {
+        let dt = self.world.integration_parameters.dt;
+        let body = &mut self.world.bodies[self.retainer];
+        body.reset_forces(true);
+        body.add_force(
+            Vector::new(-self.shift.x * self.force, -self.shift.y * self.force),
+            true,
+        );
+        self.world.step();
+        self.t += dt;
+        self.contact_torque(dt)
+    }
+
+    fn contact_torque(&self, dt: f64) -> f64 {
+        let Some(pair) = self.world.narrow_phase.contact_pair(self.cam, self.face) else {
+            return 0.0;
+        };
+        let cam_first = pair.collider1 == self.cam;
+        let (c1, c2) = (
+            &self.world.colliders[pair.collider1],
+            &self.world.colliders[pair.collider2],
+        );
+        let mut torque = 0.0;
+        if let PairContacts::Rigid(rigid) = &pair.contacts {
+            for m in rigid.solver_manifolds() {
+                let n = m.data.normal; // from collider 1 to collider 2
+                for c in &m.points {
+                    if c.data.impulse <= 0.0 {
+                        continue; // speculative or separating: no force
+                    }
+                    // The point on the cam's surface, in world coordinates.
+                    let p = if cam_first {
+                        c1.position() * c.local_p1
+                    } else {
+                        c2.position() * c.local_p2
+                    };
+                    // Impulse on collider 1 is −n·impulse (pushed away from collider 2).
+                    let f = n * (c.data.impulse / dt) * if cam_first { -1.0 } else { 1.0 };
+                    torque += p.x * f.y - p.y * f.x;
+                }
+            }
+        }
+        torque
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{CheckParams, Outline, SupportMap, expand};
+    use crate::scene::{ProfileForm, load_profile};
+
+    #[test]
+    fn quasi_static_sweep_reproduces_f_times_arm() {
+        // The reference sprag cam swept slowly from 20° to 40° (vertex contact on the
+        // flank between the high and middle locks) under 500 N. The flanks are expanded
+        // with 1 024 segments (the file's default is 64): the contact-point arm is
+        // quantised to about half an edge (NOTES-rapier), 2 % of the torque at 64.
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/reference_sprag.json");
+        let profile = load_profile(&path).unwrap();
+        let ProfileForm::Facets(facets) = &profile.form else {
+            panic!("the reference profile is in facet form")
+        };
+        let outline = Outline::new(&expand(facets, 1024).unwrap(), true).unwrap();
+        let params = CheckParams::default();
+        let map = SupportMap::new(&outline);
+        let (theta0, omega, force) = (20f64.to_radians(), 0.5, 500.0);
+        let h0 = map.query(params.shift - theta0).h;
+        let settings = RigSettings {
+            dt: 1e-4,
+            ..RigSettings::default()
+        };
+        let mut rig = SpragRetainerRig::new(
+            outline.vertices(),
+            params.shift,
+            theta0,
+            omega,
+            h0,
+            force,
+            settings,
+        )
+        .unwrap();
+        let steps = (20f64.to_radians() / omega / settings.dt) as usize;
+        let (mut sq, mut sq_ref, mut max_h) = (0.0, 0.0, 0.0f64);
+        for k in 0..steps {
+            let t = rig.step();
+            let theta = theta0 + omega * rig.t;
+            let q = map.query(params.shift - theta);
+            max_h = max_h.max((rig.retainer_h() - q.h).abs());
+            if k > 100 {
+                let t_geom = force * q.arm;
+                if std::env::var_os("VVL_RIG_TRACE").is_some() && k % 300 == 0 {
+                    eprintln!(
+                        "θ {:.3}° torque {t:.5} geom {t_geom:.5} arm {:.4} mm",
+                        theta.to_degrees(),
+                        q.arm * 1e3
+                    );
+                }
+                sq += (t - t_geom).powi(2);
+                sq_ref += t_geom.powi(2);
+            }
+        }
+        let rms = (sq / sq_ref).sqrt();
+        eprintln!("sweep: torque RMS error {rms:e}, retainer height error {max_h:e} m");
+        assert!(rms < 0.01, "contact torque vs F·x(θ): {rms}");
+        assert!(max_h < 5e-6, "retainer height vs h(θ): {max_h:e} m");
+    }
+}
