@@ -10,43 +10,14 @@
 //! `x(t) = L(ωt + π/2)` (the cam's support towards −y) and the contact force
 //! `F_c = F₀ + k·x + m·ẍ`, `ẍ = ω²·L''`.
 //!
-//! Contact settings (each a named field of [`RigSettings`]): stiff contact softness
-//! (natural frequency in the kHz, damping ratio 1; rapier's default of 30 Hz lets the
-//! contact sink by millimetres), no contact recycling (it reuses contact geometry over
-//! degrees of cam rotation), one solver iteration.
+//! Contact settings: [`RigSettings`].
 
 use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
 use super::lobe::LiftTable;
+use super::rig::{RigSettings, add_turning_cam};
 use crate::geometry::Vec2;
-
-/// Settings of the rig (SI); defaults in each field's doc.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RigSettings {
-    /// Step length (s). Default 1e-4.
-    pub dt: f64,
-    /// Contact natural frequency (Hz). Default 20 000 (NOTES-rapier: 10–30 kHz).
-    pub contact_frequency_hz: f64,
-    /// Contact damping ratio. Default 1.
-    pub contact_damping_ratio: f64,
-    /// Contact recycling (reuse of contact geometry). Default false.
-    pub contact_recycling: bool,
-    /// Solver iterations. Default 1.
-    pub solver_iterations: usize,
-}
-
-impl Default for RigSettings {
-    fn default() -> Self {
-        Self {
-            dt: 1e-4,
-            contact_frequency_hz: 20_000.0,
-            contact_damping_ratio: 1.0,
-            contact_recycling: false,
-            solver_iterations: 1,
-        }
-    }
-}
 
 /// The tappet and its spring (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,30 +54,8 @@ impl CamTappetRig {
         initial: (f64, f64),
         s: RigSettings,
     ) -> Option<Self> {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::ZERO;
-        let ip = &mut world.integration_parameters;
-        ip.dt = s.dt;
-        ip.contact_softness =
-            SpringCoefficients::new(s.contact_frequency_hz, s.contact_damping_ratio);
-        ip.static_contact_softness = ip.contact_softness;
-        ip.contact_recycling = s.contact_recycling;
-        ip.num_solver_iterations = s.solver_iterations;
-
-        let cam_body = world.bodies.insert(
-            RigidBodyBuilder::kinematic_velocity_based()
-                .angvel(omega)
-                .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, 1.0)),
-        );
-        let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
-        let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
-        let cam = world.colliders.insert_with_parent(
-            ColliderBuilder::new(SharedShape::new(poly))
-                .density(0.0)
-                .friction(0.0),
-            cam_body,
-            &mut world.bodies,
-        );
+        let mut world = s.world();
+        let cam = add_turning_cam(&mut world, outline, 0.0, omega)?;
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());
         let tappet = world.bodies.insert(
             RigidBodyBuilder::dynamic()

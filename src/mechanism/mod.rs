@@ -4,6 +4,7 @@
 
 pub mod cam_tappet;
 mod lobe;
+pub mod rig;
 mod spline;
 pub mod sprag_retainer;
 

@@ -13,7 +13,7 @@
 use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
-use super::cam_tappet::RigSettings;
+use super::rig::{RigSettings, add_turning_cam};
 use crate::geometry::{Vec2, unit};
 
 /// The rig.
@@ -41,33 +41,9 @@ impl SpragRetainerRig {
         force: f64,
         settings: RigSettings,
     ) -> Option<Self> {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::ZERO;
-        let ip = &mut world.integration_parameters;
-        ip.dt = settings.dt;
-        ip.contact_softness = SpringCoefficients::new(
-            settings.contact_frequency_hz,
-            settings.contact_damping_ratio,
-        );
-        ip.static_contact_softness = ip.contact_softness;
-        ip.contact_recycling = settings.contact_recycling;
-        ip.num_solver_iterations = settings.solver_iterations;
+        let mut world = settings.world();
         let s = unit(shift);
-        let cam_body = world.bodies.insert(
-            RigidBodyBuilder::kinematic_velocity_based()
-                .rotation(theta0)
-                .angvel(omega)
-                .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, 1.0)),
-        );
-        let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
-        let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
-        let cam = world.colliders.insert_with_parent(
-            ColliderBuilder::new(SharedShape::new(poly))
-                .density(0.0)
-                .friction(0.0),
-            cam_body,
-            &mut world.bodies,
-        );
+        let cam = add_turning_cam(&mut world, outline, theta0, omega)?;
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());
         let retainer = world.bodies.insert(
             RigidBodyBuilder::dynamic()

@@ -1,0 +1,84 @@
+//! What the rapier rigs share: the contact settings and the turning cam body.
+//!
+//! Contact settings (NOTES-rapier, each a named field of [`RigSettings`]): stiff contact
+//! softness (natural frequency in the kHz, damping ratio 1; rapier's default of 30 Hz
+//! lets a contact sink by millimetres under hundreds of newtons), no contact recycling
+//! (it reuses contact geometry over degrees of cam rotation), one solver iteration (as
+//! accurate as more for one contact), no gravity (the mechanism's loads are all named).
+
+use rapier2d_f64::prelude::*;
+
+use crate::geometry::Vec2;
+
+/// Settings of the rig (SI); defaults in each field's doc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigSettings {
+    /// Step length (s). Default 1e-4.
+    pub dt: f64,
+    /// Contact natural frequency (Hz). Default 20 000 (NOTES-rapier: 10–30 kHz).
+    pub contact_frequency_hz: f64,
+    /// Contact damping ratio. Default 1.
+    pub contact_damping_ratio: f64,
+    /// Contact recycling (reuse of contact geometry). Default false.
+    pub contact_recycling: bool,
+    /// Solver iterations. Default 1.
+    pub solver_iterations: usize,
+}
+
+impl Default for RigSettings {
+    fn default() -> Self {
+        Self {
+            dt: 1e-4,
+            contact_frequency_hz: 20_000.0,
+            contact_damping_ratio: 1.0,
+            contact_recycling: false,
+            solver_iterations: 1,
+        }
+    }
+}
+
+impl RigSettings {
+    /// An empty world with these settings and no gravity.
+    pub fn world(&self) -> PhysicsWorld {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        let ip = &mut world.integration_parameters;
+        ip.dt = self.dt;
+        ip.contact_softness =
+            SpringCoefficients::new(self.contact_frequency_hz, self.contact_damping_ratio);
+        ip.static_contact_softness = ip.contact_softness;
+        ip.contact_recycling = self.contact_recycling;
+        ip.num_solver_iterations = self.solver_iterations;
+        world
+    }
+}
+
+/// Adds a cam turning at `omega` (rad/s) from angle `theta0` (rad) about the origin: a
+/// velocity-driven kinematic body whose centre of mass is put on the axis (else it
+/// would turn about the outline's centroid), with the convex `outline` (body frame, m,
+/// every vertex kept) as a frictionless collider. Returns the collider, or None for an
+/// outline rapier refuses.
+pub fn add_turning_cam(
+    world: &mut PhysicsWorld,
+    outline: &[Vec2],
+    theta0: f64,
+    omega: f64,
+) -> Option<ColliderHandle> {
+    let body = world.bodies.insert(
+        RigidBodyBuilder::kinematic_velocity_based()
+            .rotation(theta0)
+            .angvel(omega)
+            .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, 1.0)),
+    );
+    let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
+    let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
+    Some(
+        world.colliders.insert_with_parent(
+            ColliderBuilder::new(SharedShape::new(poly))
+                .density(0.0)
+                .friction(0.0),
+            body,
+            &mut world.bodies,
+        ),
+    )
+}
