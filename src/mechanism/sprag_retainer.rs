@@ -9,15 +9,36 @@
 //! `Σ (p − axis) × f` over the solver contact points, `f` = the point's normal impulse
 //! divided by the step along the manifold normal; points that carry no impulse
 //! (speculative: predicted, not touching) contribute nothing and are excluded.
+//!
+//! The solver audit of issue 4, three ways ([`LoadTorque`]): (1) that contact torque;
+//! (2) geometric: the contact's normal force times the arm `x(θ)` of the support map at
+//! the cam's angle; (3) power balance: `T = −F_n·Δh/Δθ` from the retainer's motion over
+//! the step (`dh/dθ = −x`, so for a rigid contact it equals (2)).
 
 use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
 use super::rig::{RigSettings, add_turning_cam};
-use crate::geometry::{Vec2, unit};
+use crate::geometry::{Outline, SupportMap, Vec2, unit};
+
+/// The load torque on the sprag cam over one step, three ways (N·m).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LoadTorque {
+    /// Σ (p − axis) × f over the solver contact points.
+    pub contact: f64,
+    /// Normal force × arm x(θ) of the support map.
+    pub geometric: f64,
+    /// −F_n·Δh/Δθ from the retainer's motion.
+    pub power: f64,
+    /// The contact normal force F_n (N).
+    pub normal_force: f64,
+}
 
 /// The rig.
 pub struct SpragRetainerRig {
+    map: SupportMap,
+    theta0: f64,
+    omega: f64,
     world: PhysicsWorld,
     cam: ColliderHandle,
     face: ColliderHandle,
@@ -33,7 +54,7 @@ impl SpragRetainerRig {
     /// cam's initial angle and speed (rad, rad/s), the retainer's start height `h0` (m,
     /// its face on the cam: the support at the initial angle) and the pressing force (N).
     pub fn new(
-        outline: &[Vec2],
+        outline: &Outline,
         shift: f64,
         theta0: f64,
         omega: f64,
@@ -43,7 +64,7 @@ impl SpragRetainerRig {
     ) -> Option<Self> {
         let mut world = settings.world();
         let s = unit(shift);
-        let cam = add_turning_cam(&mut world, outline, theta0, omega)?;
+        let cam = add_turning_cam(&mut world, outline.vertices(), theta0, omega)?;
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());
         let retainer = world.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -65,6 +86,9 @@ impl SpragRetainerRig {
             true,
         );
         Some(Self {
+            map: SupportMap::new(outline),
+            theta0,
+            omega,
             world,
             cam,
             face,
@@ -81,9 +105,12 @@ impl SpragRetainerRig {
         p.x * self.shift.x + p.y * self.shift.y
     }
 
-    /// One step; returns the contact-derived load torque on the sprag cam (N·m).
-    pub fn step(&mut self) -> f64 {
+    /// One step; returns the load torque on the sprag cam, three ways.
+    pub fn step(&mut self) -> LoadTorque {
         let dt = self.world.integration_parameters.dt;
+        // Contact points come from the poses at the start of the step.
+        let theta = self.theta0 + self.omega * self.t;
+        let h_before = self.retainer_h();
         let body = &mut self.world.bodies[self.retainer];
         body.reset_forces(true);
         body.add_force(
@@ -92,19 +119,27 @@ impl SpragRetainerRig {
         );
         self.world.step();
         self.t += dt;
-        self.contact_torque(dt)
+        let (contact, normal_force) = self.contact_torque(dt);
+        let arm = self.map.query(self.shift.y.atan2(self.shift.x) - theta).arm;
+        LoadTorque {
+            contact,
+            geometric: normal_force * arm,
+            power: -normal_force * (self.retainer_h() - h_before) / (self.omega * dt),
+            normal_force,
+        }
     }
 
-    fn contact_torque(&self, dt: f64) -> f64 {
+    /// Contact torque (N·m) and total normal force (N) of the last step.
+    fn contact_torque(&self, dt: f64) -> (f64, f64) {
         let Some(pair) = self.world.narrow_phase.contact_pair(self.cam, self.face) else {
-            return 0.0;
+            return (0.0, 0.0);
         };
         let cam_first = pair.collider1 == self.cam;
         let (c1, c2) = (
             &self.world.colliders[pair.collider1],
             &self.world.colliders[pair.collider2],
         );
-        let mut torque = 0.0;
+        let (mut torque, mut normal) = (0.0, 0.0);
         if let PairContacts::Rigid(rigid) = &pair.contacts {
             for m in rigid.solver_manifolds() {
                 let n = m.data.normal; // from collider 1 to collider 2
@@ -121,10 +156,11 @@ impl SpragRetainerRig {
                     // Impulse on collider 1 is −n·impulse (pushed away from collider 2).
                     let f = n * (c.data.impulse / dt) * if cam_first { -1.0 } else { 1.0 };
                     torque += p.x * f.y - p.y * f.x;
+                    normal += c.data.impulse / dt;
                 }
             }
         }
-        torque
+        (torque, normal)
     }
 }
 
@@ -155,20 +191,19 @@ mod tests {
             dt: 1e-4,
             ..RigSettings::default()
         };
-        let mut rig = SpragRetainerRig::new(
-            outline.vertices(),
-            params.shift,
-            theta0,
-            omega,
-            h0,
-            force,
-            settings,
-        )
-        .unwrap();
+        let mut rig =
+            SpragRetainerRig::new(&outline, params.shift, theta0, omega, h0, force, settings)
+                .unwrap();
         let steps = (20f64.to_radians() / omega / settings.dt) as usize;
         let (mut sq, mut sq_ref, mut max_h) = (0.0, 0.0, 0.0f64);
+        let (mut sq_geo, mut sq_pow, mut sq_win) = (0.0, 0.0, 0.0);
+        // Power balance over 2 ms windows: per step the retainer moves by ~0.1 µm and
+        // its contact-compliance jitter dominates Δh.
+        const WINDOW: usize = 20;
+        let (mut win_pow, mut win_geo) = (0.0, 0.0);
         for k in 0..steps {
-            let t = rig.step();
+            let lt = rig.step();
+            let t = lt.contact;
             let theta = theta0 + omega * rig.t;
             let q = map.query(params.shift - theta);
             max_h = max_h.max((rig.retainer_h() - q.h).abs());
@@ -183,10 +218,29 @@ mod tests {
                 }
                 sq += (t - t_geom).powi(2);
                 sq_ref += t_geom.powi(2);
+                sq_geo += (lt.contact - lt.geometric).powi(2);
+                sq_pow += (lt.power - lt.geometric).powi(2);
+                win_pow += lt.power;
+                win_geo += lt.geometric;
+                if (k - 100) % WINDOW == 0 {
+                    sq_win += WINDOW as f64 * ((win_pow - win_geo) / WINDOW as f64).powi(2);
+                    win_pow = 0.0;
+                    win_geo = 0.0;
+                }
             }
         }
         let rms = (sq / sq_ref).sqrt();
-        eprintln!("sweep: torque RMS error {rms:e}, retainer height error {max_h:e} m");
+        let (rms_geo, rms_pow) = ((sq_geo / sq_ref).sqrt(), (sq_pow / sq_ref).sqrt());
+        let rms_win = (sq_win / sq_ref).sqrt();
+        eprintln!(
+            "sweep: torque RMS error {rms:e}, retainer height error {max_h:e} m; audit: contact vs geometric {rms_geo:e}, power vs geometric {rms_pow:e} per step, {rms_win:e} over 2 ms"
+        );
+        // The three estimates of the solver audit agree within 2 % RMS (the power
+        // balance over 2 ms windows).
+        assert!(
+            rms_geo < 0.02 && rms_win < 0.02,
+            "audit: {rms_geo}, {rms_win}"
+        );
         assert!(rms < 0.01, "contact torque vs F·x(θ): {rms}");
         assert!(max_h < 5e-6, "retainer height vs h(θ): {max_h:e} m");
     }
