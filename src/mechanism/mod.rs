@@ -4,6 +4,7 @@
 
 pub mod cam_tappet;
 mod lobe;
+pub mod pose_lock;
 pub mod rig;
 mod spline;
 pub mod sprag_retainer;

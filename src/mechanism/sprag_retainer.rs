@@ -18,6 +18,7 @@
 use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
+use super::pose_lock::{PoseLock, pose_lock};
 use super::rig::{RigSettings, add_turning_cam};
 use crate::geometry::{Outline, SupportMap, Vec2, unit};
 
@@ -124,9 +125,33 @@ impl SpragRetainerRig {
         LoadTorque {
             contact,
             geometric: normal_force * arm,
-            power: -normal_force * (self.retainer_h() - h_before) / (self.omega * dt),
+            // Undefined while the cam does not turn.
+            power: if self.omega == 0.0 {
+                f64::NAN
+            } else {
+                -normal_force * (self.retainer_h() - h_before) / (self.omega * dt)
+            },
             normal_force,
         }
+    }
+
+    /// Self-lock from the current poses ([`pose_lock`]): contact set within `patch_tol`
+    /// (m) of the deepest point, locked for a patch at least `min_width` (m) wide.
+    pub fn lock_state(&self, patch_tol: f64, min_width: f64) -> Option<PoseLock> {
+        let cam = &self.world.colliders[self.cam];
+        let shape = cam.shape().as_convex_polygon()?;
+        let outline: Vec<Vec2> = shape.points().iter().map(|p| Vec2::new(p.x, p.y)).collect();
+        let h = self.retainer_h();
+        pose_lock(
+            &outline,
+            cam.position(),
+            self.shift * h,
+            -self.shift,
+            Vec2::zeros(),
+            1e-3,
+            patch_tol,
+            min_width,
+        )
     }
 
     /// Contact torque (N·m) and total normal force (N) of the last step.
@@ -167,7 +192,7 @@ impl SpragRetainerRig {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{CheckParams, Outline, SupportMap, expand};
+    use crate::geometry::{CheckParams, FLUSH_TOL_M, Outline, SupportMap, expand};
     use crate::scene::{ProfileForm, load_profile};
 
     #[test]
@@ -243,5 +268,51 @@ mod tests {
         );
         assert!(rms < 0.01, "contact torque vs F·x(θ): {rms}");
         assert!(max_h < 5e-6, "retainer height vs h(θ): {max_h:e} m");
+    }
+
+    #[test]
+    fn lock_state_from_the_poses_matches_the_check() {
+        // The cam held at the middle lock (flush facet) and on the flank at 30°.
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/reference_sprag.json");
+        let profile = load_profile(&path).unwrap();
+        let params = CheckParams::default();
+        let map = SupportMap::new(&profile.outline);
+        for (deg, locked) in [(52.5, true), (30.0, false)] {
+            let theta = f64::to_radians(deg);
+            let q = map.query(params.shift - theta);
+            let mut rig = SpragRetainerRig::new(
+                &profile.outline,
+                params.shift,
+                theta,
+                0.0,
+                q.h,
+                500.0,
+                RigSettings::default(),
+            )
+            .unwrap();
+            for _ in 0..50 {
+                rig.step();
+            }
+            let lock = rig.lock_state(FLUSH_TOL_M, params.min_facet_width).unwrap();
+            assert_eq!(lock.locked, locked, "{deg}°: {lock:?}");
+            assert!(
+                lock.depth > 0.0 && lock.depth < 1e-6,
+                "{deg}°: depth {}",
+                lock.depth
+            );
+            // Margin: the check's at the flush facet; minus the arm on a flank.
+            let expect = if locked { q.margin() } else { -q.arm.abs() };
+            assert!(
+                (lock.margin - expect).abs() < 2e-6,
+                "{deg}°: margin {} vs {expect}",
+                lock.margin
+            );
+            assert!(
+                (lock.foot.norm() - q.h).abs() < 2e-6,
+                "{deg}°: foot {:?}",
+                lock.foot
+            );
+        }
     }
 }
