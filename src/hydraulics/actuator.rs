@@ -45,6 +45,7 @@ impl OdeSystem for FrozenRotor<'_> {
 }
 
 /// The hydraulic actuator with its state, advanced one mechanical step at a time.
+#[derive(Clone)]
 pub struct Actuator {
     circuit: Circuit,
     y: DVector<f64>,

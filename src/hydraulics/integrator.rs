@@ -269,6 +269,7 @@ const SLOW_NEWTON: u64 = 3;
 /// `I − hγJ` are kept while the Newton iterations converge (a stale Jacobian only slows
 /// Newton; it does not change the solution). A Newton failure with a stale Jacobian
 /// retries the same step with a fresh one.
+#[derive(Clone)]
 pub struct Workspace {
     j: DMatrix<f64>,
     lu: Option<(f64, nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>)>,
