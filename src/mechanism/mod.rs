@@ -7,6 +7,7 @@ mod lobe;
 pub mod pose_lock;
 pub mod rig;
 mod spline;
+pub mod sprag_actuated;
 pub mod sprag_retainer;
 
 pub use lobe::{LiftTable, LobeError, flat_follower_outline, min_curvature_radius};
