@@ -6,6 +6,7 @@
 //! (it reuses contact geometry over degrees of cam rotation), one solver iteration (as
 //! accurate as more for one contact), no gravity (the mechanism's loads are all named).
 
+use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
 use crate::geometry::Vec2;
@@ -81,4 +82,83 @@ pub fn add_turning_cam(
             &mut world.bodies,
         ),
     )
+}
+
+/// Mass of the retainer in the rigs (kg): an assumption, 50 g of steel.
+pub const RETAINER_MASS_KG: f64 = 0.05;
+
+/// Adds the retainer: a dynamic body on a prismatic joint to `ground` along the unit
+/// shift direction `s`, its face a frictionless half-space with outward normal `−s`
+/// (towards the cam), starting at height `h0` (m) along `s`. Returns the body and the
+/// face collider.
+pub fn add_retainer(
+    world: &mut PhysicsWorld,
+    ground: RigidBodyHandle,
+    s: Vec2,
+    h0: f64,
+    mass_kg: f64,
+) -> (RigidBodyHandle, ColliderHandle) {
+    let body = world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(s.x * h0, s.y * h0))
+            .lock_rotations()
+            .additional_mass_properties(MassProperties::new(Vector::ZERO, mass_kg, 1.0)),
+    );
+    let face = world.colliders.insert_with_parent(
+        ColliderBuilder::halfspace(Unit::new_unchecked(Vector::new(-s.x, -s.y)))
+            .density(0.0)
+            .friction(0.0),
+        body,
+        &mut world.bodies,
+    );
+    world.impulse_joints.insert(
+        ground,
+        body,
+        PrismaticJointBuilder::new(Vector::new(s.x, s.y)),
+        true,
+    );
+    (body, face)
+}
+
+/// The load torque about the origin on the body of collider `cam` from its contact
+/// with `other` over the last step of length `dt`, and the total normal force:
+/// `Σ (p − axis) × f` over the solver contact points, `f` the point's normal impulse
+/// over `dt` along the manifold normal; points without impulse (speculative: predicted,
+/// not touching) are excluded.
+pub fn contact_load_torque(
+    world: &PhysicsWorld,
+    cam: ColliderHandle,
+    other: ColliderHandle,
+    dt: f64,
+) -> (f64, f64) {
+    let Some(pair) = world.narrow_phase.contact_pair(cam, other) else {
+        return (0.0, 0.0);
+    };
+    let cam_first = pair.collider1 == cam;
+    let (c1, c2) = (
+        &world.colliders[pair.collider1],
+        &world.colliders[pair.collider2],
+    );
+    let (mut torque, mut normal) = (0.0, 0.0);
+    if let PairContacts::Rigid(rigid) = &pair.contacts {
+        for m in rigid.solver_manifolds() {
+            let n = m.data.normal; // from collider 1 to collider 2
+            for c in &m.points {
+                if c.data.impulse <= 0.0 {
+                    continue; // speculative or separating: no force
+                }
+                // The point on the cam's surface, in world coordinates.
+                let p = if cam_first {
+                    c1.position() * c.local_p1
+                } else {
+                    c2.position() * c.local_p2
+                };
+                // The impulse on collider 1 is −n·impulse (pushed away from collider 2).
+                let f = n * (c.data.impulse / dt) * if cam_first { -1.0 } else { 1.0 };
+                torque += p.x * f.y - p.y * f.x;
+                normal += c.data.impulse / dt;
+            }
+        }
+    }
+    (torque, normal)
 }

@@ -17,10 +17,9 @@
 //! torque `T_c`), viscous friction the body's angular damping; the retainer gets `F(t)`
 //! at mid-step; (4) rapier step; (5) the contact load torque and the state are read.
 
-use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
-use super::rig::RigSettings;
+use super::rig::{RETAINER_MASS_KG, RigSettings, add_retainer, contact_load_torque};
 use crate::coupling::RunSetup;
 use crate::geometry::{Outline, SupportMap, Vec2, unit};
 use crate::hydraulics::{Actuator, IntegratorError};
@@ -119,25 +118,7 @@ impl SpragActuated {
         );
         let map = SupportMap::new(outline);
         let h0 = map.query(shift - theta0).h;
-        let retainer = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(Vector::new(s.x * h0, s.y * h0))
-                .lock_rotations()
-                .additional_mass_properties(MassProperties::new(Vector::ZERO, 0.05, 1.0)),
-        );
-        let face = world.colliders.insert_with_parent(
-            ColliderBuilder::halfspace(Unit::new_unchecked(Vector::new(-s.x, -s.y)))
-                .density(0.0)
-                .friction(0.0),
-            retainer,
-            &mut world.bodies,
-        );
-        world.impulse_joints.insert(
-            ground,
-            retainer,
-            PrismaticJointBuilder::new(Vector::new(s.x, s.y)),
-            true,
-        );
+        let (retainer, face) = add_retainer(&mut world, ground, s, h0, RETAINER_MASS_KG);
         let actuator = Actuator::new(
             setup.circuit.clone(),
             setup.initial_mode,
@@ -209,7 +190,7 @@ impl SpragActuated {
         self.world.step();
         self.t += dt;
         // (5) read
-        let load_contact = self.contact_torque(dt);
+        let (load_contact, _) = contact_load_torque(&self.world, self.cam, self.face, dt);
         let body = &self.world.bodies[self.sprag];
         let arm = self.map.query(self.shift.y.atan2(self.shift.x) - theta).arm;
         Ok(ActuatedSample {
@@ -222,36 +203,6 @@ impl SpragActuated {
             load_contact,
             load_table: force * arm,
         })
-    }
-
-    fn contact_torque(&self, dt: f64) -> f64 {
-        let Some(pair) = self.world.narrow_phase.contact_pair(self.cam, self.face) else {
-            return 0.0;
-        };
-        let cam_first = pair.collider1 == self.cam;
-        let (c1, c2) = (
-            &self.world.colliders[pair.collider1],
-            &self.world.colliders[pair.collider2],
-        );
-        let mut torque = 0.0;
-        if let PairContacts::Rigid(rigid) = &pair.contacts {
-            for m in rigid.solver_manifolds() {
-                let n = m.data.normal;
-                for c in &m.points {
-                    if c.data.impulse <= 0.0 {
-                        continue;
-                    }
-                    let p = if cam_first {
-                        c1.position() * c.local_p1
-                    } else {
-                        c2.position() * c.local_p2
-                    };
-                    let f = n * (c.data.impulse / dt) * if cam_first { -1.0 } else { 1.0 };
-                    torque += p.x * f.y - p.y * f.x;
-                }
-            }
-        }
-        torque
     }
 }
 

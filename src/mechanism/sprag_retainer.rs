@@ -15,11 +15,12 @@
 //! the cam's angle; (3) power balance: `T = −F_n·Δh/Δθ` from the retainer's motion over
 //! the step (`dh/dθ = −x`, so for a rigid contact it equals (2)).
 
-use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
 use super::pose_lock::{PoseLock, pose_lock};
-use super::rig::{RigSettings, add_turning_cam};
+use super::rig::{
+    RETAINER_MASS_KG, RigSettings, add_retainer, add_turning_cam, contact_load_torque,
+};
 use crate::geometry::{Outline, SupportMap, Vec2, unit};
 
 /// The load torque on the sprag cam over one step, three ways (N·m).
@@ -67,25 +68,7 @@ impl SpragRetainerRig {
         let s = unit(shift);
         let cam = add_turning_cam(&mut world, outline.vertices(), theta0, omega)?;
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());
-        let retainer = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(Vector::new(s.x * h0, s.y * h0))
-                .lock_rotations()
-                .additional_mass_properties(MassProperties::new(Vector::ZERO, 0.05, 1.0)),
-        );
-        let face = world.colliders.insert_with_parent(
-            ColliderBuilder::halfspace(Unit::new_unchecked(Vector::new(-s.x, -s.y)))
-                .density(0.0)
-                .friction(0.0),
-            retainer,
-            &mut world.bodies,
-        );
-        world.impulse_joints.insert(
-            ground,
-            retainer,
-            PrismaticJointBuilder::new(Vector::new(s.x, s.y)).local_anchor2(Vector::ZERO),
-            true,
-        );
+        let (retainer, face) = add_retainer(&mut world, ground, s, h0, RETAINER_MASS_KG);
         Some(Self {
             map: SupportMap::new(outline),
             theta0,
@@ -120,7 +103,7 @@ impl SpragRetainerRig {
         );
         self.world.step();
         self.t += dt;
-        let (contact, normal_force) = self.contact_torque(dt);
+        let (contact, normal_force) = contact_load_torque(&self.world, self.cam, self.face, dt);
         let arm = self.map.query(self.shift.y.atan2(self.shift.x) - theta).arm;
         LoadTorque {
             contact,
@@ -152,40 +135,6 @@ impl SpragRetainerRig {
             patch_tol,
             min_width,
         )
-    }
-
-    /// Contact torque (N·m) and total normal force (N) of the last step.
-    fn contact_torque(&self, dt: f64) -> (f64, f64) {
-        let Some(pair) = self.world.narrow_phase.contact_pair(self.cam, self.face) else {
-            return (0.0, 0.0);
-        };
-        let cam_first = pair.collider1 == self.cam;
-        let (c1, c2) = (
-            &self.world.colliders[pair.collider1],
-            &self.world.colliders[pair.collider2],
-        );
-        let (mut torque, mut normal) = (0.0, 0.0);
-        if let PairContacts::Rigid(rigid) = &pair.contacts {
-            for m in rigid.solver_manifolds() {
-                let n = m.data.normal; // from collider 1 to collider 2
-                for c in &m.points {
-                    if c.data.impulse <= 0.0 {
-                        continue; // speculative or separating: no force
-                    }
-                    // The point on the cam's surface, in world coordinates.
-                    let p = if cam_first {
-                        c1.position() * c.local_p1
-                    } else {
-                        c2.position() * c.local_p2
-                    };
-                    // Impulse on collider 1 is −n·impulse (pushed away from collider 2).
-                    let f = n * (c.data.impulse / dt) * if cam_first { -1.0 } else { 1.0 };
-                    torque += p.x * f.y - p.y * f.x;
-                    normal += c.data.impulse / dt;
-                }
-            }
-        }
-        (torque, normal)
     }
 }
 
