@@ -133,23 +133,7 @@ mod tests {
     /// Max lift error (m) and 0.5 ms-filtered force RMS error (relative) over one cam
     /// revolution of NOTES-rapier's rig with `settings`.
     fn rig_errors(settings: RigSettings) -> (f64, f64) {
-        let n = 720;
-        let beta = 120f64.to_radians();
-        let angle: Vec<f64> = (0..n).map(|k| k as f64 * TAU / n as f64).collect();
-        let lift: Vec<f64> = angle
-            .iter()
-            .map(|&a| {
-                let u = if a < beta {
-                    a / beta
-                } else if a < 2.0 * beta {
-                    2.0 - a / beta
-                } else {
-                    0.0
-                };
-                8e-3 * (u - (TAU * u).sin() / TAU)
-            })
-            .collect();
-        let table = LiftTable::new("cycloidal", angle, lift).unwrap();
+        let table = crate::mechanism::lobe::tests::cycloidal(8e-3, 120f64.to_radians(), 720);
         let outline = flat_follower_outline(&table, 15e-3, 3607).unwrap();
         let omega = 1000.0 / 60.0 * TAU;
         let spring = Tappet {

@@ -127,12 +127,12 @@ pub fn flat_follower_outline(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::geometry::{Outline, SupportMap};
 
     /// Cycloidal rise and fall of `lift` over `beta` each, dwell otherwise.
-    pub fn cycloidal(lift: f64, beta: f64, n: usize) -> LiftTable {
+    pub(crate) fn cycloidal(lift: f64, beta: f64, n: usize) -> LiftTable {
         let f = |psi: f64| {
             let u = if psi < beta {
                 psi / beta
