@@ -33,7 +33,8 @@ pub const RUN_COLUMNS: [&str; 25] = [
     "mode",
 ];
 
-const LPM: f64 = 60_000.0;
+/// Litres per minute in one m³/s.
+pub const LPM_PER_M3_S: f64 = 60_000.0;
 
 /// The CSV text of `samples`.
 pub fn run_csv(samples: &[Sample]) -> String {
@@ -61,10 +62,10 @@ pub fn run_csv(samples: &[Sample]) -> String {
             x.torque_drive,
             x.torque_load,
             x.force,
-            f.port_a * LPM,
-            f.port_b * LPM,
-            f.port_c * LPM,
-            f.leakage * LPM,
+            f.port_a * LPM_PER_M3_S,
+            f.port_b * LPM_PER_M3_S,
+            f.port_c * LPM_PER_M3_S,
+            f.leakage * LPM_PER_M3_S,
         ];
         for v in nums {
             let _ = write!(s, "{v},");

@@ -35,6 +35,7 @@ use rerun::{
 };
 
 use super::check_rrd::{contact_patch, mm};
+use super::csv::LPM_PER_M3_S;
 use super::{finish_recording, open_recording};
 use crate::coupling::{RunOutput, Summary};
 use crate::error::{Error, Result};
@@ -280,10 +281,10 @@ pub fn record_run(
             x.chambers[3] * 1e-6,
             x.torque_drive,
             x.torque_load,
-            f.port_a * 60_000.0,
-            f.port_b * 60_000.0,
-            f.port_c * 60_000.0,
-            f.leakage * 60_000.0,
+            f.port_a * LPM_PER_M3_S,
+            f.port_b * LPM_PER_M3_S,
+            f.port_c * LPM_PER_M3_S,
+            f.leakage * LPM_PER_M3_S,
             x.spool,
         ];
         for (col, v) in series.iter_mut().zip(values) {
