@@ -12,5 +12,10 @@ for p in profiles/*.json profiles/*.csv; do
     *.csv) head -1 "$p" | grep -q '^x_mm,y_mm' || continue ;;
   esac
   stem=$(basename "${p%.*}")
-  "${CARGO_TARGET_DIR:-target}/release/vvl" check "$p" --expect "tests/golden/$stem.json" --bless >/dev/null || [ $? -eq 1 ]
+  # The check flags a profile is designed for (the same in tests/it/golden.rs).
+  flags=()
+  case "$stem" in
+    mechanism_sprag) flags=(--shift-deg 180) ;;
+  esac
+  "${CARGO_TARGET_DIR:-target}/release/vvl" check "$p" "${flags[@]}" --expect "tests/golden/$stem.json" --bless >/dev/null || [ $? -eq 1 ]
 done

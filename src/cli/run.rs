@@ -8,7 +8,7 @@ use anyhow::Context as _;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use vvl::coupling::{Summary, run, summarise};
+use vvl::coupling::{Summary, run_scene, summarise_scene};
 use vvl::record::{RecordTarget, record_run_to, run_csv, write_atomic};
 use vvl::scene::load_scene;
 
@@ -62,19 +62,20 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     let show = !a.quiet && std::io::stderr().is_terminal();
     let started = Instant::now();
     let mut shown = false;
-    let output = run(setup, &mut |t| {
+    let output = run_scene(&scene, &mut |t| {
         if show && !shown && started.elapsed() > Duration::from_secs(1) {
             bar.set_draw_target(ProgressDrawTarget::stderr());
             shown = true;
         }
         bar.set_position((t * 1e3) as u64);
-    });
+    })
+    .with_context(|| format!("{}: building the mechanism", a.scene.display()))?;
     bar.finish_and_clear();
-    let summary = summarise(setup, &output);
+    let summary = summarise_scene(&scene, &output);
     let json = serde_json::to_string_pretty(&summary).context("serialising the summary")? + "\n";
     // Outputs first, so that a diverged run still leaves complete files.
     if let Some(path) = &a.csv {
-        write_atomic(path, run_csv(&output.samples).as_bytes())?;
+        write_atomic(path, run_csv(&output).as_bytes())?;
     }
     let target = match (&a.rrd, &a.connect) {
         (Some(p), _) => Some(RecordTarget::File(p.clone())),
@@ -123,6 +124,40 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
             w.lift_held_mm,
             w.max_setback_deg,
             w.open_events
+        )?;
+    }
+    if let Some(m) = &s.mechanism {
+        let worst = m
+            .valve_events
+            .iter()
+            .filter(|e| e.at_lock)
+            .map(|e| e.lift_error_percent.abs())
+            .fold(0.0, f64::max);
+        let margin = m
+            .valve_events
+            .iter()
+            .filter(|e| e.locked_throughout)
+            .filter_map(|e| e.min_lock_margin_mm)
+            .fold(f64::INFINITY, f64::min);
+        let pct = |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{v:.2} %"));
+        writeln!(
+            o,
+            "  mechanism: {} valve events (levels {:.2} / {:.2} / {:.2} mm, worst peak at a lock {:.2} % off its level), {} valve separations, min lock margin held {:.3} mm",
+            m.valve_events.len(),
+            m.levels_mm[0],
+            m.levels_mm[1],
+            m.levels_mm[2],
+            worst,
+            m.valve_separations,
+            margin
+        )?;
+        writeln!(
+            o,
+            "  load audit over {} flank rows: contact vs F·x(θ) {}, power balance vs contact {} ({} rows)",
+            m.load_audit.rows,
+            pct(m.load_audit.contact_vs_geometric_rms_percent),
+            pct(m.load_audit.power_vs_contact_rms_percent),
+            m.load_audit.power_rows
         )?;
     }
     writeln!(

@@ -145,6 +145,10 @@ pub struct RunOutput {
     pub volume: VolumeBalance,
     /// Set when the run stopped early.
     pub divergence: Option<Divergence>,
+    /// The mechanism's state per output row (contact load model; empty with the table).
+    pub frames: Vec<crate::mechanism::Frame>,
+    /// The load model that produced it.
+    pub load_model: super::LoadModel,
 }
 
 /// The ODE system of a stand-alone run: `[θ, θ', circuit states…]`.
@@ -305,6 +309,27 @@ pub fn run(setup: &RunSetup, progress: &mut dyn FnMut(f64)) -> RunOutput {
         stats,
         volume: circuit.volume_balance(y.as_slice()),
         divergence,
+        frames: Vec::new(),
+        load_model: super::LoadModel::Table,
+    }
+}
+
+/// The diagnosis of an integrator failure of the coupled model's actuator (its states
+/// are the circuit's alone).
+pub(crate) fn diagnose_actuator(circuit: &Circuit, e: IntegratorError) -> Divergence {
+    match e {
+        IntegratorError::NonFinite { t, index } => Divergence {
+            t_s: t,
+            quantity: circuit.layout.name(index).unwrap_or("state").into(),
+            location: format!("hydraulic state component {index}"),
+            detail: "became NaN or infinite".into(),
+        },
+        IntegratorError::StepTooSmall { t, h_min } => Divergence {
+            t_s: t,
+            quantity: "integrator step".into(),
+            location: "hydraulics".into(),
+            detail: format!("the step fell below {h_min:e} s"),
+        },
     }
 }
 
@@ -331,7 +356,7 @@ fn diagnose(circuit: &Circuit, e: IntegratorError) -> Divergence {
 
 const CHAMBERS: [&str; 4] = ["a1", "a2", "b1", "b2"];
 
-fn limits(setup: &RunSetup, s: &Sample) -> Option<Divergence> {
+pub(crate) fn limits(setup: &RunSetup, s: &Sample) -> Option<Divergence> {
     for (k, &p) in s.chambers.iter().enumerate() {
         if !p.is_finite() || p > setup.max_pressure_pa {
             return Some(Divergence {
@@ -357,7 +382,12 @@ fn limits(setup: &RunSetup, s: &Sample) -> Option<Divergence> {
     None
 }
 
-fn log_events(setup: &RunSetup, prev: Option<&Sample>, s: &Sample, events: &mut Vec<Event>) {
+pub(crate) fn log_events(
+    setup: &RunSetup,
+    prev: Option<&Sample>,
+    s: &Sample,
+    events: &mut Vec<Event>,
+) {
     let Some(p) = prev else { return };
     // The check valve counts as closed below half its opening.
     let (was_open, open) = (p.check >= 0.5, s.check >= 0.5);

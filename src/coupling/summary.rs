@@ -27,7 +27,8 @@ pub struct SwitchReport {
     pub target_deg: f64,
     /// Swing angle at the end of the switch's window (deg).
     pub final_deg: f64,
-    /// Nominal lift level held at the end of the window (mm).
+    /// Lift held at the end of the window (mm): the nominal level with the table load,
+    /// the measured peak of the window's last valve event with the contact load.
     pub lift_held_mm: f64,
     /// Towards higher lift (against the load)?
     pub towards_higher_lift: bool,
@@ -83,6 +84,9 @@ pub struct Summary {
     pub final_swing_deg: f64,
     /// Solver.
     pub integrator: IntegratorReport,
+    /// The mechanism (contact load model only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mechanism: Option<super::mechanism_summary::MechanismReport>,
     /// Events.
     pub events: Vec<Event>,
 }
@@ -127,7 +131,7 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         .count();
     Summary {
         scene: setup.name.clone(),
-        load_model: "table",
+        load_model: out.load_model.name(),
         status: if out.divergence.is_some() {
             "diverged"
         } else {
@@ -149,8 +153,43 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
             rtol: setup.integrator.rtol,
             stats: out.stats,
         },
+        mechanism: None,
         events: out.events.clone(),
     }
+}
+
+/// The summary of a scene's run: [`summarise`] plus, with the contact load model, the
+/// mechanism report; each switch's `lift_held_mm` is then the measured peak lift of the
+/// last valve event of its window.
+pub fn summarise_scene(scene: &crate::scene::Scene, out: &RunOutput) -> Summary {
+    let mut s = summarise(&scene.setup, out);
+    if let Some(m) = &scene.mechanism {
+        let report = super::mechanism_summary::mechanism_report(
+            &scene.setup,
+            m,
+            &scene.profile.outline,
+            out,
+        );
+        if let Some(r) = &report {
+            for (i, w) in s.switches.iter_mut().enumerate() {
+                let end = scene
+                    .setup
+                    .schedule
+                    .get(i + 1)
+                    .map_or(f64::INFINITY, |c| c.t_s);
+                if let Some(e) = r
+                    .valve_events
+                    .iter()
+                    .rev()
+                    .find(|e| e.t_open_s >= w.t_command_s && e.t_open_s < end)
+                {
+                    w.lift_held_mm = e.peak_lift_mm;
+                }
+            }
+        }
+        s.mechanism = report;
+    }
+    s
 }
 
 fn switch(

@@ -211,6 +211,30 @@ impl SupportMap {
         }
     }
 
+    /// The edge lying flush on a face with normal angle `alpha` (cam frame) to within
+    /// `tol` (m: the difference in height of its two ends along the normal), and its
+    /// tangential span `(x_lo, x_hi)` from the foot of the perpendicular; None at a
+    /// vertex. [`Self::query`] is this with the exact tolerance of the check.
+    pub fn flush_edge(&self, alpha: f64, tol: f64) -> Option<(usize, f64, f64)> {
+        let n = self.len();
+        let (j, offset) = self.locate(alpha);
+        let (lo, hi) = self.cone(j);
+        let t = tangent(alpha);
+        let prev = (j + n - 1) % n;
+        let flush = |e: usize, b: f64| self.len[e] * (alpha - b).sin().abs() <= tol;
+        // Both edges at the corner may pass (a short flank segment next to a facet):
+        // the longer one is the contact.
+        let e = match (flush(prev, lo + offset), flush(j, hi + offset)) {
+            (true, true) if self.len[j] > self.len[prev] => j,
+            (true, _) => prev,
+            (false, true) => j,
+            (false, false) => return None,
+        };
+        let a = self.corners[e];
+        let b = self.corners[(e + 1) % n];
+        Some((e, a.dot(&t), b.dot(&t)))
+    }
+
     /// Brute-force support value (O(N)), for tests.
     pub fn brute_h(&self, alpha: f64) -> f64 {
         let d = unit(alpha);

@@ -16,7 +16,7 @@ use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
 use super::lobe::LiftTable;
-use super::rig::{RigSettings, add_turning_cam};
+use super::rig::{NO_MASS, RigSettings, add_turning_cam};
 use crate::geometry::Vec2;
 
 /// The tappet and its spring (SI).
@@ -66,7 +66,7 @@ impl CamTappetRig {
         );
         let tappet_collider = world.colliders.insert_with_parent(
             ColliderBuilder::halfspace(Unit::new_unchecked(Vector::new(0.0, 1.0)))
-                .density(0.0)
+                .mass_properties(NO_MASS)
                 .friction(0.0),
             tappet,
             &mut world.bodies,

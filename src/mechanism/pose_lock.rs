@@ -49,10 +49,34 @@ pub fn pose_lock(
 ) -> Option<PoseLock> {
     let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
     let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
+    pose_lock_polygon(
+        &poly,
+        cam_pose,
+        face_point,
+        face_normal,
+        axis,
+        prediction,
+        patch_tol,
+        min_width,
+    )
+}
+
+/// [`pose_lock`] on an already built polygon (the rapier collider's shape).
+#[allow(clippy::too_many_arguments)]
+pub fn pose_lock_polygon(
+    poly: &ConvexPolygon,
+    cam_pose: &Pose,
+    face_point: Vec2,
+    face_normal: Vec2,
+    axis: Vec2,
+    prediction: f64,
+    patch_tol: f64,
+    min_width: f64,
+) -> Option<PoseLock> {
     let n = Vector::new(face_normal.x, face_normal.y);
     let half = HalfSpace::new(n);
     let face_pose = Pose::from_translation(Vector::new(face_point.x, face_point.y));
-    let contact = query::contact(&face_pose, &half, cam_pose, &poly, prediction).ok()??;
+    let contact = query::contact(&face_pose, &half, cam_pose, poly, prediction).ok()??;
     let depth = -contact.dist;
     // Signed distance of each cam vertex above the face plane, along the normal.
     let world: Vec<Vec2> = poly

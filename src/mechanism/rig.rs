@@ -4,12 +4,24 @@
 //! softness (natural frequency in the kHz, damping ratio 1; rapier's default of 30 Hz
 //! lets a contact sink by millimetres under hundreds of newtons), no contact recycling
 //! (it reuses contact geometry over degrees of cam rotation), one solver iteration (as
-//! accurate as more for one contact), no gravity (the mechanism's loads are all named).
+//! accurate as more for one contact; the lobe → lever → tappet chain needs inner
+//! Gauss–Seidel iterations, [`RigSettings::pgs_iterations`]), no continuous collision
+//! detection (nothing moves more than micrometres per step), no gravity (the
+//! mechanism's loads are all named).
 
 use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
 use crate::geometry::Vec2;
+
+/// Mass properties of every collider: none (each body's mass and inertia are given
+/// explicitly). Given as properties rather than a zero density, or rapier recomputes a
+/// polygon's mass properties from its thousands of vertices every step.
+pub const NO_MASS: MassProperties = MassProperties {
+    local_com: Vector::ZERO,
+    inv_mass: 0.0,
+    inv_principal_inertia: 0.0,
+};
 
 /// Settings of the rig (SI); defaults in each field's doc.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,8 +34,11 @@ pub struct RigSettings {
     pub contact_damping_ratio: f64,
     /// Contact recycling (reuse of contact geometry). Default false.
     pub contact_recycling: bool,
-    /// Solver iterations. Default 1.
+    /// Solver iterations (substeps). Default 1.
     pub solver_iterations: usize,
+    /// Projected Gauss–Seidel iterations inside each solver iteration. Default 1; a
+    /// chain of contacts and joints (lobe → lever → tappet) needs several to converge.
+    pub pgs_iterations: usize,
 }
 
 impl Default for RigSettings {
@@ -34,6 +49,7 @@ impl Default for RigSettings {
             contact_damping_ratio: 1.0,
             contact_recycling: false,
             solver_iterations: 1,
+            pgs_iterations: 1,
         }
     }
 }
@@ -50,38 +66,60 @@ impl RigSettings {
         ip.static_contact_softness = ip.contact_softness;
         ip.contact_recycling = self.contact_recycling;
         ip.num_solver_iterations = self.solver_iterations;
+        ip.num_internal_pgs_iterations = self.pgs_iterations;
+        // No continuous collision detection: every body moves micrometres per step, and
+        // rapier's automatic CCD recomputed each polygon's centroid from its thousands of
+        // vertices every step (8 % of a mechanism run).
+        ip.max_ccd_substeps = 0;
         world
     }
 }
 
-/// Adds a cam turning at `omega` (rad/s) from angle `theta0` (rad) about the origin: a
-/// velocity-driven kinematic body whose centre of mass is put on the axis (else it
-/// would turn about the outline's centroid), with the convex `outline` (body frame, m,
-/// every vertex kept) as a frictionless collider. Returns the collider, or None for an
-/// outline rapier refuses.
+/// Adds a cam turning at `omega` (rad/s) from angle `theta0` (rad) about the origin
+/// ([`add_turning_cam_at`]); returns the collider.
 pub fn add_turning_cam(
     world: &mut PhysicsWorld,
     outline: &[Vec2],
     theta0: f64,
     omega: f64,
 ) -> Option<ColliderHandle> {
+    add_turning_cam_at(world, outline, Vec2::zeros(), theta0, omega).map(|(_, c)| c)
+}
+
+/// Adds a cam turning at `omega` (rad/s) from angle `theta0` (rad) about `axis` (m): a
+/// velocity-driven kinematic body whose centre of mass is put on the axis (else it
+/// would turn about the outline's centroid), with the convex `outline` (body frame, m,
+/// every vertex kept) as a frictionless collider. Returns the body and the collider, or
+/// None for an outline rapier refuses.
+pub fn add_turning_cam_at(
+    world: &mut PhysicsWorld,
+    outline: &[Vec2],
+    axis: Vec2,
+    theta0: f64,
+    omega: f64,
+) -> Option<(RigidBodyHandle, ColliderHandle)> {
     let body = world.bodies.insert(
         RigidBodyBuilder::kinematic_velocity_based()
+            .translation(Vector::new(axis.x, axis.y))
             .rotation(theta0)
             .angvel(omega)
             .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, 1.0)),
     );
+    let poly = polygon(outline)?;
+    let collider = world.colliders.insert_with_parent(
+        ColliderBuilder::new(SharedShape::new(poly))
+            .mass_properties(NO_MASS)
+            .friction(0.0),
+        body,
+        &mut world.bodies,
+    );
+    Some((body, collider))
+}
+
+/// A rapier convex polygon keeping every vertex of `outline` (m).
+pub fn polygon(outline: &[Vec2]) -> Option<ConvexPolygon> {
     let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
-    let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
-    Some(
-        world.colliders.insert_with_parent(
-            ColliderBuilder::new(SharedShape::new(poly))
-                .density(0.0)
-                .friction(0.0),
-            body,
-            &mut world.bodies,
-        ),
-    )
+    ConvexPolygon::from_convex_polyline_unmodified(pts)
 }
 
 /// Mass of the retainer in the rigs (kg): an assumption, 50 g of steel.
@@ -106,7 +144,7 @@ pub fn add_retainer(
     );
     let face = world.colliders.insert_with_parent(
         ColliderBuilder::halfspace(Unit::new_unchecked(Vector::new(-s.x, -s.y)))
-            .density(0.0)
+            .mass_properties(NO_MASS)
             .friction(0.0),
         body,
         &mut world.bodies,
@@ -120,26 +158,36 @@ pub fn add_retainer(
     (body, face)
 }
 
-/// The load torque about the origin on the body of collider `cam` from its contact
-/// with `other` over the last step of length `dt`, and the total normal force:
-/// `Σ (p − axis) × f` over the solver contact points, `f` the point's normal impulse
-/// over `dt` along the manifold normal; points without impulse (speculative: predicted,
-/// not touching) are excluded.
-pub fn contact_load_torque(
+/// One solver contact point that carried force over the last step (world, SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactForce {
+    /// The point on the first collider's surface.
+    pub point: Vec2,
+    /// The force on the first collider (normal impulse / dt along the normal).
+    pub force: Vec2,
+    /// Signed distance between the surfaces at the point (m; negative = penetration).
+    pub dist: f64,
+}
+
+/// The solver contact points between colliders `a` and `b` over the last step of length
+/// `dt`, seen from `a`: each point on `a`'s surface with the force on `a` (its normal
+/// impulse over `dt` along the manifold normal). Points without impulse (speculative:
+/// predicted, not touching) are excluded.
+pub fn contact_forces(
     world: &PhysicsWorld,
-    cam: ColliderHandle,
-    other: ColliderHandle,
+    a: ColliderHandle,
+    b: ColliderHandle,
     dt: f64,
-) -> (f64, f64) {
-    let Some(pair) = world.narrow_phase.contact_pair(cam, other) else {
-        return (0.0, 0.0);
+) -> Vec<ContactForce> {
+    let mut out = Vec::new();
+    let Some(pair) = world.narrow_phase.contact_pair(a, b) else {
+        return out;
     };
-    let cam_first = pair.collider1 == cam;
+    let a_first = pair.collider1 == a;
     let (c1, c2) = (
         &world.colliders[pair.collider1],
         &world.colliders[pair.collider2],
     );
-    let (mut torque, mut normal) = (0.0, 0.0);
     if let PairContacts::Rigid(rigid) = &pair.contacts {
         for m in rigid.solver_manifolds() {
             let n = m.data.normal; // from collider 1 to collider 2
@@ -147,18 +195,56 @@ pub fn contact_load_torque(
                 if c.data.impulse <= 0.0 {
                     continue; // speculative or separating: no force
                 }
-                // The point on the cam's surface, in world coordinates.
-                let p = if cam_first {
+                let p = if a_first {
                     c1.position() * c.local_p1
                 } else {
                     c2.position() * c.local_p2
                 };
                 // The impulse on collider 1 is −n·impulse (pushed away from collider 2).
-                let f = n * (c.data.impulse / dt) * if cam_first { -1.0 } else { 1.0 };
-                torque += p.x * f.y - p.y * f.x;
-                normal += c.data.impulse / dt;
+                let f = n * (c.data.impulse / dt) * if a_first { -1.0 } else { 1.0 };
+                out.push(ContactForce {
+                    point: Vec2::new(p.x, p.y),
+                    force: Vec2::new(f.x, f.y),
+                    dist: c.dist,
+                });
             }
         }
     }
-    (torque, normal)
+    out
+}
+
+/// The deepest penetration (m, ≥ 0) between colliders `a` and `b` over the solver and
+/// speculative points of their manifolds.
+pub fn penetration(world: &PhysicsWorld, a: ColliderHandle, b: ColliderHandle) -> f64 {
+    let Some(pair) = world.narrow_phase.contact_pair(a, b) else {
+        return 0.0;
+    };
+    let mut depth: f64 = 0.0;
+    if let PairContacts::Rigid(rigid) = &pair.contacts {
+        for m in &rigid.manifolds {
+            for c in &m.points {
+                depth = depth.max(-c.dist);
+            }
+        }
+    }
+    depth
+}
+
+/// The load torque about the origin on the body of collider `cam` from its contact
+/// with `other` over the last step of length `dt`, and the total normal force:
+/// `Σ (p − axis) × f` over the solver contact points ([`contact_forces`]).
+pub fn contact_load_torque(
+    world: &PhysicsWorld,
+    cam: ColliderHandle,
+    other: ColliderHandle,
+    dt: f64,
+) -> (f64, f64) {
+    contact_forces(world, cam, other, dt)
+        .iter()
+        .fold((0.0, 0.0), |(t, n), c| {
+            (
+                t + c.point.x * c.force.y - c.point.y * c.force.x,
+                n + c.force.norm(),
+            )
+        })
 }

@@ -19,7 +19,7 @@
 
 use rapier2d_f64::prelude::*;
 
-use super::rig::{RETAINER_MASS_KG, RigSettings, add_retainer, contact_load_torque};
+use super::rig::{NO_MASS, RETAINER_MASS_KG, RigSettings, add_retainer, contact_load_torque};
 use crate::coupling::RunSetup;
 use crate::geometry::{Outline, SupportMap, Vec2, unit};
 use crate::hydraulics::{Actuator, IntegratorError};
@@ -96,7 +96,7 @@ impl SpragActuated {
         let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
         let cam = world.colliders.insert_with_parent(
             ColliderBuilder::new(SharedShape::new(poly))
-                .density(0.0)
+                .mass_properties(NO_MASS)
                 .friction(0.0),
             sprag,
             &mut world.bodies,

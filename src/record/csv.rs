@@ -2,7 +2,8 @@
 //! output step, numbers in Rust's shortest round-trip form (so equal runs give equal
 //! bytes and a reader gets the exact values back).
 
-use crate::coupling::Sample;
+use crate::coupling::{RunOutput, Sample};
+use crate::mechanism::Frame;
 
 /// Column names, in order.
 pub const RUN_COLUMNS: [&str; 25] = [
@@ -33,15 +34,40 @@ pub const RUN_COLUMNS: [&str; 25] = [
     "mode",
 ];
 
+/// Columns appended for a contact-load run (the mechanism), in order.
+pub const MECHANISM_COLUMNS: [&str; 10] = [
+    "torque_load_geometric_nm",
+    "torque_load_power_nm",
+    "lever_angle_deg",
+    "locked",
+    "lock_margin_mm",
+    "force_cam_intermediate_n",
+    "force_intermediate_tappet_n",
+    "force_retainer_sprag_n",
+    "force_valve_seat_n",
+    "valve_speed_m_s",
+];
+
 /// Litres per minute in one m³/s.
 pub const LPM_PER_M3_S: f64 = 60_000.0;
 
-/// The CSV text of `samples`.
-pub fn run_csv(samples: &[Sample]) -> String {
+/// The CSV text of a run: [`RUN_COLUMNS`], and with the contact load model also
+/// [`MECHANISM_COLUMNS`] (an empty cell where a value is undefined, e.g. the power
+/// balance while the sprag cam stands still, or the lock margin without contact).
+pub fn run_csv(out: &RunOutput) -> String {
+    samples_csv(&out.samples, &out.frames)
+}
+
+fn samples_csv(samples: &[Sample], frames: &[Frame]) -> String {
     use std::fmt::Write as _;
+    let mech = !frames.is_empty();
     let mut s = RUN_COLUMNS.join(",");
+    if mech {
+        s.push(',');
+        s.push_str(&MECHANISM_COLUMNS.join(","));
+    }
     s.push('\n');
-    for x in samples {
+    for (k, x) in samples.iter().enumerate() {
         let f = &x.out.flows;
         let nums = [
             x.t,
@@ -70,13 +96,41 @@ pub fn run_csv(samples: &[Sample]) -> String {
         for v in nums {
             let _ = write!(s, "{v},");
         }
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{},{},{}",
             u8::from(x.valve_open),
             u8::from(x.out.cavitating),
             x.mode.name()
         );
+        if let Some(f) = frames.get(k).filter(|_| mech) {
+            let cell = |v: f64| {
+                if v.is_finite() {
+                    format!("{v}")
+                } else {
+                    String::new()
+                }
+            };
+            let (locked, margin) = f
+                .lock
+                .as_ref()
+                .map_or((0, f64::NAN), |l| (u8::from(l.locked), l.margin * 1e3));
+            let _ = write!(
+                s,
+                ",{},{},{},{},{},{},{},{},{},{}",
+                cell(f.load.geometric),
+                cell(f.load.power),
+                f.lever_angle.to_degrees(),
+                locked,
+                cell(margin),
+                f.pair_force[0],
+                f.pair_force[1],
+                f.pair_force[2],
+                f.pair_force[3],
+                f.valve_speed
+            );
+        }
+        s.push('\n');
     }
     s
 }

@@ -6,11 +6,12 @@ mod atomic;
 mod check_rrd;
 mod csv;
 pub mod golden;
+mod mechanism_rrd;
 mod run_rrd;
 
 pub use atomic::{Staged, write_atomic};
 pub use check_rrd::{FACE_HALF_LENGTH_MM, SWING_TIMELINE, record_check, swing_tick};
-pub use csv::{RUN_COLUMNS, run_csv};
+pub use csv::{MECHANISM_COLUMNS, RUN_COLUMNS, run_csv};
 pub use run_rrd::{
     FORCE_N_PER_MM, RUN_APP_ID, RecordTarget, SIM_TIME, STEP, record_run, record_run_file,
     record_run_to, run_blueprint,

@@ -1,5 +1,6 @@
 //! The Rerun recording of a stand-alone `vvl run` (table load), on the `sim_time`
-//! (seconds) and `step` (output row) timelines.
+//! (seconds) and `step` (output row) timelines; a contact-load run is recorded by
+//! [`super::mechanism_rrd`] with the same blueprint.
 //!
 //! | path | what |
 //! |---|---|
@@ -194,6 +195,9 @@ pub fn record_run(
             make_default: true,
         },
     )?;
+    if let (Some(ms), false) = (&scene.mechanism, out.frames.is_empty()) {
+        return super::mechanism_rrd::record_contact_run(rec, scene, ms, out, record_every);
+    }
     let every = record_every.max(1);
     let chk = &scene.check;
     let mut strip: Vec<[f32; 2]> = scene

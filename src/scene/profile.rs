@@ -240,8 +240,29 @@ fn outline_error(file: &Path, e: OutlineError, point: impl Fn(usize) -> String) 
 
 /// Parses an outline CSV (mm) into points (m), each with its 1-based line number.
 pub fn parse_csv(file: &Path, text: &str) -> Result<Vec<(Vec2, usize)>> {
-    let mut points = Vec::new();
+    Ok(parse_two_columns(
+        file,
+        text,
+        ["x_mm", "y_mm"],
+        "coordinates must be in millimetres",
+    )?
+    .into_iter()
+    .map(|(v, line)| (Vec2::new(v[0] * 1e-3, v[1] * 1e-3), line))
+    .collect())
+}
+
+/// Parses a two-column CSV of finite numbers: an optional header that must be exactly
+/// `header` (case-insensitive; `unit_hint` says why when it is not), blank lines and `#`
+/// comments ignored. Returns the rows as given, each with its 1-based line number.
+pub fn parse_two_columns(
+    file: &Path,
+    text: &str,
+    header: [&str; 2],
+    unit_hint: &str,
+) -> Result<Vec<([f64; 2], usize)>> {
+    let mut rows = Vec::new();
     let mut seen_data = false;
+    let names = format!("{},{}", header[0], header[1]);
     for (ln, line) in text.lines().enumerate() {
         let line_no = ln + 1;
         let l = line.trim();
@@ -254,21 +275,23 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<Vec<(Vec2, usize)>> {
             return Err(Error::input(
                 file,
                 here(),
-                format!("expected 2 fields `x_mm,y_mm`, found {}", fields.len()),
+                format!("expected 2 fields `{names}`, found {}", fields.len()),
             ));
         }
         let parsed: Vec<std::result::Result<f64, _>> =
             fields.iter().map(|f| f.parse::<f64>()).collect();
         if !seen_data && parsed.iter().any(|p| p.is_err()) {
-            // A header line: only `x_mm,y_mm` is accepted, so a unit mix-up is caught.
-            if fields[0].eq_ignore_ascii_case("x_mm") && fields[1].eq_ignore_ascii_case("y_mm") {
+            // A header line: only the expected one is accepted, so a unit mix-up is caught.
+            if fields[0].eq_ignore_ascii_case(header[0])
+                && fields[1].eq_ignore_ascii_case(header[1])
+            {
                 seen_data = true;
                 continue;
             }
             return Err(Error::input(
                 file,
                 here(),
-                format!("header `{l}` is not `x_mm,y_mm` (coordinates must be in millimetres)"),
+                format!("header `{l}` is not `{names}` ({unit_hint})"),
             ));
         }
         seen_data = true;
@@ -292,14 +315,14 @@ pub fn parse_csv(file: &Path, text: &str) -> Result<Vec<(Vec2, usize)>> {
                 }
             }
         }
-        if points.len() >= MAX_VERTICES {
+        if rows.len() >= MAX_VERTICES {
             return Err(Error::input(
                 file,
                 here(),
-                format!("more than {MAX_VERTICES} points"),
+                format!("more than {MAX_VERTICES} rows"),
             ));
         }
-        points.push((Vec2::new(xy[0] * 1e-3, xy[1] * 1e-3), line_no));
+        rows.push((xy, line_no));
     }
-    Ok(points)
+    Ok(rows)
 }

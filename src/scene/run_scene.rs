@@ -21,7 +21,10 @@ use crate::hydraulics::{
     PortCGeometry, RotorDynamics, RotorGeometry,
 };
 
+use super::mechanism_section::{self, RawMechanism};
 use super::profile::{Profile, load_profile};
+use crate::coupling::LoadModel;
+use crate::mechanism::MechanismSetup;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -39,6 +42,8 @@ struct RawScene {
     load: RawLoad,
     control: RawControl,
     sim: RawSim,
+    #[serde(default)]
+    mechanism: Option<RawMechanism>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -168,13 +173,6 @@ struct RawLoad {
     lift_levels_mm: [f64; 3],
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-enum LoadModel {
-    Table,
-    Contact,
-}
-
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTable {
@@ -237,6 +235,11 @@ pub struct Scene {
     pub setup: RunSetup,
     /// Assumed values and their reasons.
     pub assumptions: BTreeMap<String, String>,
+    /// The load model.
+    pub load_model: LoadModel,
+    /// The rapier mechanism (the scene's `mechanism` section; required by the contact
+    /// load model, validated whenever present).
+    pub mechanism: Option<MechanismSetup>,
 }
 
 /// Most output rows a scene may ask for.
@@ -353,14 +356,36 @@ pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
     let profile_path = base.join(&raw.sprag_profile);
     let profile = load_profile(&profile_path)?;
     let v = Validator { file: path };
-    let setup_and_check = build(&v, &raw, &profile)?;
+    let (setup, check) = build(&v, &raw, &profile)?;
+    let mechanism = match &raw.mechanism {
+        Some(m) => Some(mechanism_section::build(
+            m,
+            &mechanism_section::Context {
+                file: path,
+                crank_speed: setup.load.crank_speed,
+                crank_start: setup.load.crank_start,
+                shift: check.params.shift,
+                output_step: setup.output_step,
+                min_width: check.params.min_facet_width,
+            },
+        )?),
+        None => None,
+    };
+    if raw.load.model == LoadModel::Contact && mechanism.is_none() {
+        return Err(v.err(
+            "load.model",
+            "\"contact\" needs the scene's `mechanism` section (the rapier valve train); add it or use \"table\"",
+        ));
+    }
     Ok(Scene {
         path: path.to_path_buf(),
         value,
         profile,
-        check: setup_and_check.1,
-        setup: setup_and_check.0,
+        check,
+        setup,
         assumptions: raw.assumptions,
+        load_model: raw.load.model,
+        mechanism,
     })
 }
 
@@ -677,12 +702,6 @@ fn build(v: &Validator, raw: &RawScene, profile: &Profile) -> Result<(RunSetup, 
 
     // Load.
     let l = &raw.load;
-    if l.model == LoadModel::Contact {
-        return Err(v.err(
-            "load.model",
-            "\"contact\" needs the rapier mechanism, which is not built yet (issue 4); use \"table\"",
-        ));
-    }
     let t = &l.table;
     let fmax = v.range("load.table.force_max_n", t.force_max_n, 0.0, 1e6)?;
     let fmin = v.range("load.table.force_min_n", t.force_min_n, 0.0, 1e6)?;

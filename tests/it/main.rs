@@ -7,6 +7,7 @@ mod common;
 mod golden;
 mod hydraulics;
 mod invariances;
+mod mechanism;
 mod recording;
 mod run_cli;
 mod screenshot;

@@ -175,7 +175,7 @@ fn bad_overrides_name_the_key() {
     bad(&["--set", "noequals"], &["dotted.key=value"]);
     bad(
         &["--set", "load.model=\"contact\""],
-        &["load.model", "issue 4"],
+        &["load.model", "mechanism"],
     );
 }
 

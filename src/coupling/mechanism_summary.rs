@@ -1,0 +1,226 @@
+//! The mechanism's part of the run summary (contact load model, issue 4): per valve
+//! event the peak lift, the lock margin held, the peak sprag load; valve separations;
+//! the solver audit of the load torque.
+//!
+//! A valve event is a run of output rows with the valve more than
+//! [`super::VALVE_OPEN_M`] off its seat. Its *level* is the analytic peak lift of the
+//! lobe → lever → tappet chain with the pivot where the commanded lock puts it
+//! ([`crate::mechanism::MechanismSetup::level_lift`]); `lift_error_percent` compares the
+//! event's measured peak with it.
+//!
+//! The audit compares the three load-torque estimates over the valve-open rows on which
+//! the sprag cam is not locked, i.e. touches the retainer at one point of a flank: there
+//! the torque is determined by the contact geometry. On a flush lock facet the contact is
+//! statically indeterminate (two solver points at the facet ends share the force in
+//! whatever way the solver converged to; the end stop or the hydraulics take the rest),
+//! so neither the contact torque nor `F·x(θ)` is a measurement there. Relative RMS:
+//! `rms(T_contact − T_geometric) / rms(T_geometric)` over those rows, and the same for
+//! the power balance against the contact torque over the rows where the sprag cam turned
+//! enough for it to be defined (both as work over the turn of the row,
+//! [`crate::mechanism::LoadAudit::contact_over_turn`]).
+
+use serde::Serialize;
+
+use super::VALVE_OPEN_M;
+use super::standalone::{RunOutput, RunSetup};
+use crate::geometry::{Outline, SupportMap};
+use crate::mechanism::{Frame, MechanismSetup, PAIRS};
+
+/// One valve-open event.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ValveEvent {
+    /// Valve leaves its seat (s).
+    pub t_open_s: f64,
+    /// Valve back on its seat (s; the end of the run if it is still open).
+    pub t_close_s: f64,
+    /// Commanded mode at the opening.
+    pub mode: &'static str,
+    /// Swing angle at the opening and at the closing (deg).
+    pub swing_deg: [f64; 2],
+    /// Peak valve lift (mm).
+    pub peak_lift_mm: f64,
+    /// Analytic lift level of the commanded lock (mm).
+    pub level_mm: f64,
+    /// (peak − level)/level (%).
+    pub lift_error_percent: f64,
+    /// Whether the swing angle stayed within the response band of the commanded lock
+    /// through the event (the lift then must hold its level).
+    pub at_lock: bool,
+    /// Whether the sprag cam was locked (flush, foot inside) on every row of the event.
+    pub locked_throughout: bool,
+    /// Smallest self-lock margin over the event (mm; negative: foot outside the patch).
+    pub min_lock_margin_mm: Option<f64>,
+    /// Peak normal force between retainer and sprag cam (N).
+    pub peak_sprag_load_n: f64,
+    /// Peak contact load torque on the sprag cam (N·m, by magnitude, signed).
+    pub peak_sprag_torque_nm: f64,
+    /// Work done by the contact on the sprag cam over the event's rows on a flank,
+    /// `Σ T Δθ` (mJ; on a lock facet the torque is indeterminate, see the module docs).
+    pub work_on_cam_mj: f64,
+    /// Work done by the contact on the retainer over the event, `−Σ F_n Δh` (mJ): the
+    /// power balance says it equals the work on the cam.
+    pub work_on_retainer_mj: f64,
+}
+
+/// The solver audit of the load torque.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoadAuditReport {
+    /// Valve-open rows with the sprag cam on a flank (compared).
+    pub rows: usize,
+    /// rms(contact − geometric)/rms(geometric) over those rows (%).
+    pub contact_vs_geometric_rms_percent: Option<f64>,
+    /// Rows of those where the power balance is defined.
+    pub power_rows: usize,
+    /// rms(power − contact)/rms(contact) over those rows (%), row by row: within a row
+    /// of 0.25 ms the compliant contact's compression changes with the force, which the
+    /// retainer's motion counts as work.
+    pub power_vs_contact_rms_percent: Option<f64>,
+    /// Over the valve events: rms(W_retainer − W_cam)/rms(W_cam) of the events' works
+    /// (%); over a whole event the contact's compression comes and goes.
+    pub power_balance_events_rms_percent: Option<f64>,
+}
+
+/// The mechanism report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MechanismReport {
+    /// Every valve event.
+    pub valve_events: Vec<ValveEvent>,
+    /// Valve separations (steps with the valve off its seat touching nothing).
+    pub valve_separations: usize,
+    /// Load torque audit.
+    pub load_audit: LoadAuditReport,
+    /// Deepest penetration per contact pair over the run (µm).
+    pub peak_penetration_um: std::collections::BTreeMap<&'static str, f64>,
+    /// Lift levels of the high, middle and low locks (mm, analytic).
+    pub levels_mm: [f64; 3],
+}
+
+/// Touching the retainer at one point of a flank (not on a lock facet).
+fn on_flank(f: &Frame) -> bool {
+    f.lock.as_ref().is_some_and(|l| !l.locked)
+}
+
+fn rms_rel(pairs: &[(f64, f64)]) -> Option<f64> {
+    if pairs.is_empty() {
+        return None;
+    }
+    let num: f64 = pairs.iter().map(|(a, b)| (a - b).powi(2)).sum();
+    let den: f64 = pairs.iter().map(|(_, b)| b * b).sum();
+    (den > 0.0).then(|| 100.0 * (num / den).sqrt())
+}
+
+/// Builds the report from a contact run (None for a table run).
+pub fn mechanism_report(
+    setup: &RunSetup,
+    mech: &MechanismSetup,
+    sprag: &Outline,
+    out: &RunOutput,
+) -> Option<MechanismReport> {
+    if out.frames.is_empty() {
+        return None;
+    }
+    let map = SupportMap::new(sprag);
+    let levels = setup
+        .targets
+        .map(|th| mech.level_lift(map.query(mech.shift - th).h));
+    let rows: Vec<(&super::Sample, &Frame)> = out.samples.iter().zip(&out.frames).collect();
+    let mut events = Vec::new();
+    let mut i = 0;
+    while i < rows.len() {
+        if rows[i].1.valve_lift <= VALVE_OPEN_M {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < rows.len() && rows[i].1.valve_lift > VALVE_OPEN_M {
+            i += 1;
+        }
+        let ev = &rows[start..i];
+        let (s0, f0) = ev[0];
+        let (s1, f1) = ev[ev.len() - 1];
+        let peak = ev.iter().map(|r| r.1.valve_lift).fold(0.0, f64::max);
+        let level = levels[s0.mode.index()];
+        let margins: Vec<f64> = ev
+            .iter()
+            .map(|r| r.1.lock.as_ref().map_or(f64::NEG_INFINITY, |l| l.margin))
+            .collect();
+        let min_margin = margins.iter().copied().fold(f64::INFINITY, f64::min);
+        let torque = ev
+            .iter()
+            .map(|r| r.1.load.contact)
+            .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
+        events.push(ValveEvent {
+            t_open_s: f0.t,
+            t_close_s: f1.t,
+            mode: s0.mode.name(),
+            swing_deg: [s0.theta.to_degrees(), s1.theta.to_degrees()],
+            peak_lift_mm: peak * 1e3,
+            level_mm: level * 1e3,
+            lift_error_percent: 100.0 * (peak - level) / level,
+            at_lock: ev.iter().all(|r| {
+                (r.0.theta - setup.target(r.0.mode)).abs() <= setup.response_band
+                    && r.0.mode == s0.mode
+            }),
+            locked_throughout: ev
+                .iter()
+                .all(|r| r.1.lock.as_ref().is_some_and(|l| l.locked)),
+            min_lock_margin_mm: min_margin.is_finite().then_some(min_margin * 1e3),
+            peak_sprag_load_n: ev.iter().map(|r| r.1.load.normal_force).fold(0.0, f64::max),
+            peak_sprag_torque_nm: torque,
+            work_on_cam_mj: 1e3
+                * ev.iter()
+                    .filter(|r| on_flank(r.1))
+                    .map(|r| r.1.load.work_on_cam)
+                    .sum::<f64>(),
+            work_on_retainer_mj: 1e3
+                * ev.iter()
+                    .filter(|r| on_flank(r.1))
+                    .map(|r| r.1.load.work_on_retainer)
+                    .sum::<f64>(),
+        });
+    }
+    let flank: Vec<&Frame> = rows
+        .iter()
+        .map(|r| r.1)
+        .filter(|f| f.valve_lift > VALVE_OPEN_M && on_flank(f))
+        .collect();
+    let cg: Vec<(f64, f64)> = flank
+        .iter()
+        .map(|f| (f.load.contact, f.load.geometric))
+        .collect();
+    let pc: Vec<(f64, f64)> = flank
+        .iter()
+        .filter(|f| f.load.power.is_finite())
+        .map(|f| (f.load.power, f.load.contact_over_turn))
+        .collect();
+    let works: Vec<(f64, f64)> = events
+        .iter()
+        .map(|e| (e.work_on_retainer_mj, e.work_on_cam_mj))
+        .collect();
+    let mut pen = std::collections::BTreeMap::new();
+    for (k, name) in PAIRS.iter().enumerate() {
+        let d = out
+            .frames
+            .iter()
+            .map(|f| f.penetration[k])
+            .fold(0.0, f64::max);
+        pen.insert(*name, d * 1e6);
+    }
+    Some(MechanismReport {
+        valve_separations: out
+            .events
+            .iter()
+            .filter(|e| e.kind == "valve_separation_start")
+            .count(),
+        valve_events: events,
+        load_audit: LoadAuditReport {
+            rows: cg.len(),
+            contact_vs_geometric_rms_percent: rms_rel(&cg),
+            power_rows: pc.len(),
+            power_vs_contact_rms_percent: rms_rel(&pc),
+            power_balance_events_rms_percent: rms_rel(&works),
+        },
+        peak_penetration_um: pen,
+        levels_mm: levels.map(|l| l * 1e3),
+    })
+}

@@ -1,0 +1,352 @@
+//! The Rerun recording of a contact-load run: the whole mechanism (issue 5), on the
+//! `sim_time` and `step` timelines, with the blueprint of [`super::run_blueprint`].
+//!
+//! | path | what |
+//! |---|---|
+//! | `mechanism/<body>` (camshaft, intermediate_cam, retainer, sprag_cam, tappet) | Transform3D per row: the body's position and angle |
+//! | `mechanism/<body>/outline` | LineStrips2D in the body frame, static (the camshaft lobe, the lever's output contour and follower face, the retainer face and block, the sprag cam, the tappet face and valve) |
+//! | `mechanism/retainer/face` | LineStrips2D in the retainer frame, static: the face on the sprag cam |
+//! | `mechanism/slide_guide`, `mechanism/valve_seat` | LineStrips2D in the world, static |
+//! | `contacts/<pair>/points` | Points2D per row: the solver contact points that carried force (speculative points excluded), world |
+//! | `contacts/<pair>/force` | Arrows2D per row: each point's force on the first body of the pair (lobe, lever, sprag cam, valve), [`FORCE_N_PER_MM`] N per mm |
+//! | `self_lock/{patch,foot,locked,margin_mm}` | the lock state from the poses ([`crate::mechanism::Mechanism`]) |
+//! | `plots/…` | as the table run, plus `plots/torque_nm/{load_contact,load_power}`: the three load torques of the audit |
+//! | `events` | TextLog, with valve separations |
+//!
+//! `<pair>` is one of `cam_intermediate`, `intermediate_tappet`, `retainer_sprag`,
+//! `valve_seat` ([`crate::mechanism::PAIRS`]).
+//!
+//! Positions are in mm with **y mirrored** (the viewer's 2D y axis points down, the
+//! world's valve axis opens along −y): a world point (x, y) is logged as (x, −y) and a
+//! body angle φ as −φ, so the mechanism appears as drawn on paper, valve at the bottom.
+
+use rerun::{
+    Angle, Arrows2D, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, Scalars,
+    SeriesLines, StateChange, TextLog, Transform3D,
+};
+
+use super::csv::LPM_PER_M3_S;
+use super::run_rrd::{FORCE_N_PER_MM, SIM_TIME, STEP};
+use crate::coupling::RunOutput;
+use crate::geometry::{Vec2, unit};
+use crate::mechanism::{BODIES, MechanismSetup, PAIRS, flat_follower_outline};
+use crate::scene::Scene;
+
+/// World (m, y up) → recording (mm, y down as the viewer draws it): the valve below the
+/// camshaft on screen. Every position, vector and angle of this recording goes through
+/// it (angles change sign).
+fn mm(p: Vec2) -> [f32; 2] {
+    [(p.x * 1e3) as f32, (-p.y * 1e3) as f32]
+}
+
+fn closed(points: &[Vec2]) -> Vec<[f32; 2]> {
+    let mut v: Vec<[f32; 2]> = points.iter().map(|&p| mm(p)).collect();
+    if let Some(&first) = v.first() {
+        v.push(first);
+    }
+    v
+}
+
+fn segment(a: Vec2, b: Vec2) -> Vec<[f32; 2]> {
+    vec![mm(a), mm(b)]
+}
+
+/// The static outlines of each body in its own frame (mm), in [`BODIES`] order;
+/// `lever0`: the lever's pose at the start (to draw its follower face where the lobe
+/// touches it).
+fn outlines(
+    scene: &Scene,
+    ms: &MechanismSetup,
+    lever0: crate::mechanism::BodyPose,
+) -> [Vec<Vec<[f32; 2]>>; 5] {
+    let ch = &ms.chain;
+    let lobe = flat_follower_outline(&ch.lobe, ch.lobe_base, 720).unwrap_or_default();
+    // The lever: its output contour over the working range and two arms to the pivot
+    // (the rest of the closed contour never touches anything and would hide the lobe).
+    let (lo, hi) = ms.output_range;
+    let output = ch
+        .output_outline(lo, hi, 0.5f64.to_radians(), 2f64.to_radians())
+        .unwrap_or_default();
+    let n_work = ((hi - lo) / 0.5f64.to_radians()).ceil() as usize;
+    let mut lever: Vec<[f32; 2]> = vec![[0.0, 0.0]];
+    lever.extend(output.iter().take(n_work + 1).map(|&p| mm(p)));
+    lever.push([0.0, 0.0]);
+    let m = unit(ch.face_normal);
+    let t = Vec2::new(-m.y, m.x);
+    let face_mid = m * ch.face_offset;
+    // The follower face, drawn over 40 mm about where the lobe touches it.
+    let d = ch.cam_axis - lever0.p;
+    let (sn, c) = (-lever0.angle).sin_cos();
+    let d_lever = Vec2::new(c * d.x - sn * d.y, sn * d.x + c * d.y);
+    let along = d_lever.dot(&t);
+    let face = segment(
+        face_mid + t * (along - 20e-3),
+        face_mid + t * (along + 20e-3),
+    );
+    let s = unit(ms.shift);
+    let u = Vec2::new(-s.y, s.x);
+    let half = super::FACE_HALF_LENGTH_MM * 1e-3;
+    let back = ms.pivot_offset.dot(&s) * 1.4;
+    let retainer_block = vec![
+        mm(u * half),
+        mm(u * half + s * back),
+        mm(-u * half + s * back),
+        mm(-u * half),
+        mm(u * half),
+    ];
+    let sprag = closed(scene.profile.outline.vertices());
+    let lv = ms.valve_length;
+    let tappet = vec![
+        vec![
+            mm(Vec2::new(-15e-3, 0.0)),
+            mm(Vec2::new(15e-3, 0.0)),
+            mm(Vec2::new(15e-3, -10e-3)),
+            mm(Vec2::new(-15e-3, -10e-3)),
+            mm(Vec2::new(-15e-3, 0.0)),
+        ],
+        segment(Vec2::new(0.0, -10e-3), Vec2::new(0.0, -lv)),
+        closed(&[
+            Vec2::new(-8e-3, -lv - 2e-3),
+            Vec2::new(8e-3, -lv - 2e-3),
+            Vec2::new(8e-3, -lv),
+            Vec2::new(-8e-3, -lv),
+        ]),
+    ];
+    [
+        vec![closed(&lobe)],
+        vec![lever, face, segment(Vec2::zeros(), face_mid + t * along)],
+        vec![retainer_block],
+        vec![sprag],
+        tappet,
+    ]
+}
+
+/// Records a contact-load run (see the module docs).
+pub fn record_contact_run(
+    rec: &RecordingStream,
+    scene: &Scene,
+    ms: &MechanismSetup,
+    out: &RunOutput,
+    record_every: usize,
+) -> Result<(), rerun::RecordingStreamError> {
+    let every = record_every.max(1);
+    let lever0 = out
+        .frames
+        .first()
+        .map_or_else(Default::default, |f| f.poses[1]);
+    for (body, strips) in BODIES.iter().zip(outlines(scene, ms, lever0)) {
+        rec.log_static(
+            format!("mechanism/{body}/outline"),
+            &LineStrips2D::new(strips),
+        )?;
+    }
+    let s = unit(ms.shift);
+    let u = Vec2::new(-s.y, s.x);
+    let half = super::FACE_HALF_LENGTH_MM * 1e-3;
+    rec.log_static(
+        "mechanism/retainer/face",
+        &LineStrips2D::new([segment(-u * half, u * half)]),
+    )?;
+    // The slide guide: two rails along the shift direction beside the retainer, over
+    // its travel; the valve seat: the seat face under the closed valve.
+    let h0 = out.frames.first().map_or(0.0, |f| f.retainer_h);
+    let (a, b) = (s * (h0 + 8e-3), s * (h0 - 12e-3) + ms.pivot_offset * 1.5);
+    rec.log_static(
+        "mechanism/slide_guide",
+        &LineStrips2D::new([
+            segment(a + u * (half + 1e-3), b + u * (half + 1e-3)),
+            segment(a - u * (half + 1e-3), b - u * (half + 1e-3)),
+        ]),
+    )?;
+    let tappet0 = out.frames.first().map_or(Vec2::zeros(), |f| f.poses[4].p);
+    let seat_y = tappet0.y - ms.valve_length;
+    rec.log_static(
+        "mechanism/valve_seat",
+        &LineStrips2D::new([
+            segment(
+                Vec2::new(tappet0.x - 20e-3, seat_y),
+                Vec2::new(tappet0.x - 8e-3, seat_y),
+            ),
+            segment(
+                Vec2::new(tappet0.x + 8e-3, seat_y),
+                Vec2::new(tappet0.x + 20e-3, seat_y),
+            ),
+        ]),
+    )?;
+    for (path, name) in [
+        ("plots/valve_lift_mm", "valve lift (mm)"),
+        ("plots/pivot_mm", "pivot (mm)"),
+        ("plots/swing_deg", "swing (deg)"),
+        ("plots/pressure_mpa/a1", "a1 (MPa)"),
+        ("plots/pressure_mpa/a2", "a2 (MPa)"),
+        ("plots/pressure_mpa/b1", "b1 (MPa)"),
+        ("plots/pressure_mpa/b2", "b2 (MPa)"),
+        ("plots/torque_nm/drive", "drive (N·m)"),
+        ("plots/torque_nm/load_contact", "load, contact (N·m)"),
+        ("plots/torque_nm/load_geometric", "load, F·x(θ) (N·m)"),
+        ("plots/torque_nm/load_power", "load, power balance (N·m)"),
+        ("self_lock/margin_mm", "lock margin (mm)"),
+    ] {
+        rec.log_static(path, &SeriesLines::new().with_names([name]))?;
+    }
+    let last = out.samples.len().saturating_sub(1);
+    let (mut times, mut steps) = (Vec::new(), Vec::new());
+    let mut trans: [Vec<[f32; 3]>; 5] = Default::default();
+    let mut rots: [Vec<RotationAxisAngle>; 5] = Default::default();
+    let mut points: [Vec<[f32; 2]>; 4] = Default::default();
+    let mut vectors: [Vec<[f32; 2]>; 4] = Default::default();
+    let mut lengths: [Vec<usize>; 4] = Default::default();
+    let (mut patch, mut patch_len, mut feet) = (Vec::new(), Vec::new(), Vec::new());
+    let mut series: Vec<Vec<f64>> = vec![Vec::new(); SERIES.len()];
+    let mut was_locked: Option<bool> = None;
+    let mut events = out.events.iter().peekable();
+    for (k, (x, f)) in out.samples.iter().zip(&out.frames).enumerate() {
+        if k % every != 0 && k != last {
+            continue;
+        }
+        rec.set_duration_secs(SIM_TIME, x.t);
+        rec.set_time_sequence(STEP, k as i64);
+        times.push(x.t);
+        steps.push(k as i64);
+        for b in 0..5 {
+            let p = f.poses[b];
+            let q = mm(p.p);
+            trans[b].push([q[0], q[1], 0.0]);
+            rots[b].push(RotationAxisAngle::new(
+                [0.0, 0.0, 1.0],
+                Angle::from_radians(-p.angle as f32),
+            ));
+        }
+        for (q, contacts) in f.contacts.iter().enumerate() {
+            lengths[q].push(contacts.len());
+            for c in contacts {
+                points[q].push(mm(c.point));
+                vectors[q].push(mm(c.force * (1e-3 / FORCE_N_PER_MM)));
+            }
+        }
+        let (locked, margin) = match &f.lock {
+            Some(l) => {
+                patch_len.push(l.patch.len());
+                patch.extend(l.patch.iter().map(|&p| mm(p)));
+                feet.push(mm(l.foot));
+                (l.locked, l.margin)
+            }
+            None => {
+                patch_len.push(0);
+                feet.push(mm(s * f.retainer_h));
+                (false, f64::NAN)
+            }
+        };
+        if was_locked != Some(locked) {
+            rec.log(
+                "self_lock/locked",
+                &StateChange::single(if locked { "locked" } else { "free" }),
+            )?;
+            was_locked = Some(locked);
+        }
+        let fl = &x.out.flows;
+        let values = [
+            f64::from(u8::from(locked)),
+            margin * 1e3,
+            x.theta.to_degrees(),
+            x.pivot * 1e3,
+            x.valve_lift * 1e3,
+            x.chambers[0] * 1e-6,
+            x.chambers[1] * 1e-6,
+            x.chambers[2] * 1e-6,
+            x.chambers[3] * 1e-6,
+            x.torque_drive,
+            f.load.contact,
+            f.load.geometric,
+            f.load.power,
+            fl.port_a * LPM_PER_M3_S,
+            fl.port_b * LPM_PER_M3_S,
+            fl.port_c * LPM_PER_M3_S,
+            fl.leakage * LPM_PER_M3_S,
+            x.spool,
+        ];
+        for (col, v) in series.iter_mut().zip(values) {
+            col.push(v);
+        }
+        while events.peek().is_some_and(|e| e.t_s <= x.t) {
+            if let Some(e) = events.next() {
+                rec.log(
+                    "events",
+                    &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
+                )?;
+            }
+        }
+    }
+    for e in events {
+        rec.log(
+            "events",
+            &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
+        )?;
+    }
+    let index = || {
+        [
+            rerun::TimeColumn::new_duration_secs(SIM_TIME, times.iter().copied()),
+            rerun::TimeColumn::new_sequence(STEP, steps.iter().copied()),
+        ]
+    };
+    for (path, col) in SERIES.iter().zip(series) {
+        rec.send_columns(*path, index(), Scalars::new(col).columns_of_unit_batches()?)?;
+    }
+    for (b, body) in BODIES.iter().enumerate() {
+        rec.send_columns(
+            format!("mechanism/{body}"),
+            index(),
+            Transform3D::update_fields()
+                .with_many_translation(std::mem::take(&mut trans[b]))
+                .with_many_rotation_axis_angle(std::mem::take(&mut rots[b]))
+                .columns_of_unit_batches()?,
+        )?;
+    }
+    for (q, pair) in PAIRS.iter().enumerate() {
+        rec.send_columns(
+            format!("contacts/{pair}/points"),
+            index(),
+            Points2D::new(points[q].iter().copied()).columns(lengths[q].iter().copied())?,
+        )?;
+        rec.send_columns(
+            format!("contacts/{pair}/force"),
+            index(),
+            Arrows2D::from_vectors(vectors[q].iter().copied())
+                .with_origins(points[q].iter().copied())
+                .columns(lengths[q].iter().copied())?,
+        )?;
+    }
+    rec.send_columns(
+        "self_lock/patch",
+        index(),
+        Points2D::new(patch).columns(patch_len)?,
+    )?;
+    rec.send_columns(
+        "self_lock/foot",
+        index(),
+        Points2D::new(feet).columns_of_unit_batches()?,
+    )?;
+    Ok(())
+}
+
+/// The scalar series, in the order [`record_contact_run`] fills them.
+const SERIES: [&str; 18] = [
+    "self_lock/locked",
+    "self_lock/margin_mm",
+    "plots/swing_deg",
+    "plots/pivot_mm",
+    "plots/valve_lift_mm",
+    "plots/pressure_mpa/a1",
+    "plots/pressure_mpa/a2",
+    "plots/pressure_mpa/b1",
+    "plots/pressure_mpa/b2",
+    "plots/torque_nm/drive",
+    "plots/torque_nm/load_contact",
+    "plots/torque_nm/load_geometric",
+    "plots/torque_nm/load_power",
+    "plots/flow_lpm/A",
+    "plots/flow_lpm/B",
+    "plots/flow_lpm/C",
+    "plots/flow_lpm/leak",
+    "plots/valve_mode",
+];

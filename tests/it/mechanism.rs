@@ -1,0 +1,354 @@
+//! The rapier mechanism against the analytic lobe → intermediate cam → tappet chain
+//! (issue 4 acceptance: kinematics within 5 µm, contact force within 1 % RMS).
+
+use std::sync::OnceLock;
+
+use vvl::coupling::{RunOutput, Summary, run_scene, summarise_scene};
+use vvl::geometry::Vec2;
+use vvl::mechanism::{Mechanism, MechanismSetup};
+use vvl::record::run_csv;
+use vvl::scene::{Scene, load_scene};
+
+use crate::common::repo;
+
+pub fn mechanism_scene(sets: &[&str]) -> Scene {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    load_scene(&repo().join("scenes/mechanism.json"), &sets).unwrap()
+}
+
+/// The analytic valve motion with the pivot fixed at `pivot`: lift, and whether the
+/// intermediate cam pushes the tappet, on a fine time grid.
+struct Analytic {
+    t: Vec<f64>,
+    lift: Vec<f64>,
+}
+
+fn analytic(ms: &MechanismSetup, pivot: Vec2, t_end: f64, h: f64) -> Analytic {
+    let n = (t_end / h).round() as usize;
+    let mut psi = ms
+        .chain
+        .lever_angle(ms.cam_angle0, pivot, 0.0)
+        .expect("rest angle");
+    let (mut t, mut lift) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
+    for k in 0..=n {
+        let tk = k as f64 * h;
+        psi = ms
+            .chain
+            .lever_angle(ms.cam_angle0 + ms.cam_speed * tk, pivot, psi)
+            .expect("lever angle");
+        t.push(tk);
+        lift.push(ms.chain.valve_lift(psi));
+    }
+    Analytic { t, lift }
+}
+
+/// Runs the mechanism with the pivot pinned at the lock of `mode_deg`, for `t_end`.
+/// Returns per step: time, valve lift, valve speed, tappet contact force.
+fn run_fixed_pivot(scene: &Scene, theta_deg: f64, t_end: f64) -> (Vec<[f64; 4]>, Vec2) {
+    let ms = scene.mechanism.as_ref().unwrap();
+    let mut m = Mechanism::new(
+        ms,
+        &scene.profile.outline,
+        &scene.setup.rotor,
+        theta_deg.to_radians(),
+    )
+    .unwrap();
+    m.fix_pivot();
+    let pivot = m.pivot();
+    let mut rows = Vec::new();
+    while m.t < t_end - 1e-12 {
+        m.apply(0.0, 0.0, 0.0);
+        let f = m.step();
+        rows.push([f.t, f.valve_lift, f.valve_speed, f.pair_force[1]]);
+    }
+    (rows, pivot)
+}
+
+#[test]
+fn tappet_lift_follows_the_analytic_chain_within_5_um() {
+    let scene = mechanism_scene(&[]);
+    let ms = scene.mechanism.as_ref().unwrap();
+    let rev = std::f64::consts::TAU / ms.cam_speed;
+    for (theta, level) in [(0.0, "high"), (52.5, "middle"), (105.0, "low")] {
+        let (rows, pivot) = run_fixed_pivot(&scene, theta, rev);
+        let an = analytic(ms, pivot, rev, ms.rig.dt);
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        let mut peak: f64 = 0.0;
+        for r in &rows {
+            let k = (r[0] / ms.rig.dt).round() as usize;
+            let e = (r[1] - an.lift[k]).abs();
+            if e > worst.0 {
+                worst = (e, r[0]);
+            }
+            peak = peak.max(r[1]);
+        }
+        eprintln!(
+            "{level}: peak lift {:.4} mm (analytic {:.4}), worst lift error {:.2} µm at {:.4} s",
+            peak * 1e3,
+            an.lift.iter().copied().fold(0.0, f64::max) * 1e3,
+            worst.0 * 1e6,
+            worst.1
+        );
+        assert!(
+            worst.0 < 5e-6,
+            "{level}: {:.2} µm at t = {} s",
+            worst.0 * 1e6,
+            worst.1
+        );
+        assert!(an.t.len() > rows.len());
+    }
+}
+
+#[test]
+fn tappet_contact_force_is_mass_times_acceleration_plus_spring_within_1_percent() {
+    // Box filter of 0.5 ms on both sides. The analytic force while the cam pushes:
+    // m·ẍ + F₀ + k·x; its integral over a window is m·Δẋ + ∫(F₀ + k·x) over the pushed
+    // part, plus the pick-up impulse m·ẋ₊ where the lash closes (the landing on the
+    // seat is taken by the seat, not by the intermediate cam).
+    let scene = mechanism_scene(&[]);
+    let ms = scene.mechanism.as_ref().unwrap();
+    let rev = std::f64::consts::TAU / ms.cam_speed;
+    let (rows, pivot) = run_fixed_pivot(&scene, 0.0, rev);
+    let h = 1e-6;
+    let an = analytic(ms, pivot, rev, h);
+    let m = ms.tappet_mass;
+    let n = an.t.len();
+    // Impulse the intermediate cam delivers over the fine interval [t_k, t_k+1]: the
+    // momentum change at node k (u: velocity over an interval) unless it is the landing
+    // on the seat, plus the spring while the valve is off its seat.
+    let u: Vec<f64> = (0..n - 1)
+        .map(|k| (an.lift[k + 1] - an.lift[k]) / h)
+        .collect();
+    let mut cum = vec![0.0; n];
+    for k in 1..n - 1 {
+        let landing = u[k - 1] < 0.0 && an.lift[k] == 0.0;
+        let dp = if landing { 0.0 } else { m * (u[k] - u[k - 1]) };
+        let off_seat = an.lift[k] > 0.0 || an.lift[k + 1] > 0.0;
+        let spring = if off_seat {
+            (ms.valve_preload + ms.valve_rate * 0.5 * (an.lift[k] + an.lift[k + 1])) * h
+        } else {
+            0.0
+        };
+        cum[k + 1] = cum[k] + dp + spring;
+    }
+    let dt = ms.rig.dt;
+    let w = 0.5e-3;
+    let per = (w / dt).round() as usize;
+    let (mut se, mut sr) = (0.0, 0.0);
+    let mut count = 0;
+    let mut edge = Vec::new();
+    for win in rows.windows(per).step_by(per / 2) {
+        let t1 = win[0][0] - dt; // the first step's impulse acts over [t − dt, t]
+        let t2 = win[per - 1][0];
+        let sim: f64 = win.iter().map(|r| r[3] * dt).sum::<f64>() / (t2 - t1);
+        let k1 = ((t1 / h).round() as usize).min(n - 1);
+        let k2 = ((t2 / h).round() as usize).min(n - 1);
+        let ana = (cum[k2] - cum[k1]) / (t2 - t1);
+        // Windows wholly inside the pushed phase; the two that hold the pick-up and
+        // the landing are compared as impulses below (there a µs of timing moves the
+        // window mean by tens of newtons).
+        if an.lift[k1..=k2].iter().any(|&l| l == 0.0) {
+            if an.lift[k1..=k2].iter().any(|&l| l > 0.0) {
+                edge.push((t1, t2, sim * (t2 - t1), ana * (t2 - t1)));
+            }
+            continue;
+        }
+        if std::env::var_os("VVL_TRACE").is_some() {
+            eprintln!("{t1:.5} sim {sim:.3} ana {ana:.3} diff {:.3}", sim - ana);
+        }
+        se += (sim - ana).powi(2);
+        sr += ana.powi(2);
+        count += 1;
+    }
+    let rms = (se / sr).sqrt();
+    eprintln!(
+        "tappet contact force: {count} windows while pushed, RMS error {:.3} %",
+        rms * 100.0
+    );
+    assert!(count > 20);
+    assert!(rms < 0.01, "RMS {:.3} %", rms * 100.0);
+    // Pick-up and landing: the impulse over the windows that hold them.
+    let (sim_i, ana_i) = edge.iter().fold((0.0, 0.0), |(a, b), e| (a + e.2, b + e.3));
+    eprintln!(
+        "lash windows: {} with {:.4} N·s simulated, {:.4} N·s analytic",
+        edge.len(),
+        sim_i,
+        ana_i
+    );
+    assert!(!edge.is_empty());
+    // Measured 5.8 %: the compliant contacts close the lash and land a few µs off the
+    // rigid analytic times.
+    assert!((sim_i - ana_i).abs() < 0.1 * ana_i, "{sim_i} vs {ana_i}");
+}
+
+/// The reference mechanism's full schedule with the contact load, run once for the
+/// tests that read it.
+fn reference_run() -> &'static (Scene, RunOutput, Summary) {
+    static RUN: OnceLock<(Scene, RunOutput, Summary)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let scene = mechanism_scene(&[]);
+        let out = run_scene(&scene, &mut |_| {}).unwrap();
+        let summary = summarise_scene(&scene, &out);
+        (scene, out, summary)
+    })
+}
+
+#[test]
+fn contact_load_switches_every_single_step_within_0_2_to_0_45_s() {
+    let (_, out, s) = reference_run();
+    assert!(out.divergence.is_none(), "{:?}", out.divergence);
+    assert_eq!(s.load_model, "contact");
+    assert_eq!(s.switches.len(), 5);
+    for w in &s.switches {
+        assert!(w.reached, "{} → {} did not reach its lock", w.from, w.to);
+        let r = w.response_s.unwrap();
+        let single = !((w.from == "low" && w.to == "high") || (w.from == "high" && w.to == "low"));
+        eprintln!("{} → {}: {r:.4} s (single step: {single})", w.from, w.to);
+        if single {
+            assert!((0.2..=0.45).contains(&r), "{} → {}: {r} s", w.from, w.to);
+        }
+    }
+}
+
+#[test]
+fn the_lift_holds_its_level_through_every_valve_event_once_locked() {
+    let (scene, _, s) = reference_run();
+    let m = s.mechanism.as_ref().unwrap();
+    // The three levels are clearly different and near the design's 6 / 3.5 / 1.5 mm.
+    for (level, want) in m.levels_mm.iter().zip([6.0, 3.5, 1.5]) {
+        assert!(
+            (level - want).abs() < 0.1,
+            "level {level} mm, design {want} mm"
+        );
+    }
+    let mut at_lock = 0;
+    for (i, w) in s.switches.iter().enumerate() {
+        let t_reached = w.t_command_s + w.response_s.unwrap();
+        let end = scene
+            .setup
+            .schedule
+            .get(i + 1)
+            .map_or(f64::INFINITY, |c| c.t_s);
+        // Once locked: from the first event after the response with the facet flush and
+        // the foot inside (the vane may stop at the edge of port C's dead band and be
+        // pulled flush by the lock in that event).
+        let window: Vec<_> = m
+            .valve_events
+            .iter()
+            .filter(|e| e.t_open_s > t_reached && e.t_open_s < end)
+            .collect();
+        let first = window
+            .iter()
+            .position(|e| e.locked_throughout)
+            .unwrap_or(window.len());
+        assert!(
+            first <= 1,
+            "{}: locked only from event {first} after the response",
+            w.to
+        );
+        for e in &window[first..] {
+            at_lock += 1;
+            assert!(
+                e.lift_error_percent.abs() <= 2.0,
+                "{} at {:.3} s: peak {:.3} mm vs level {:.3} mm",
+                w.to,
+                e.t_open_s,
+                e.peak_lift_mm,
+                e.level_mm
+            );
+            assert!(
+                e.locked_throughout,
+                "{} at {:.3} s: not locked",
+                w.to, e.t_open_s
+            );
+            let margin = e.min_lock_margin_mm.unwrap();
+            assert!(
+                margin > 0.9,
+                "{} at {:.3} s: margin {margin} mm",
+                w.to,
+                e.t_open_s
+            );
+        }
+        // The measured lift held at the end of the window is the level of the lock.
+        let level = m.levels_mm[["high", "middle", "low"]
+            .iter()
+            .position(|&l| l == w.to)
+            .unwrap()];
+        assert!(
+            (w.lift_held_mm - level).abs() < 0.02 * level,
+            "{}: {} mm",
+            w.to,
+            w.lift_held_mm
+        );
+    }
+    assert!(at_lock >= 10, "{at_lock} events at a lock");
+    assert_eq!(m.valve_separations, 0);
+}
+
+#[test]
+fn the_rotor_holds_against_the_load_while_switching_towards_higher_lift() {
+    // The check valve in line B closes in the valve events of a switch towards higher
+    // lift, and the rotor gives back little of its travel.
+    let (_, out, s) = reference_run();
+    for w in s.switches.iter().filter(|w| w.towards_higher_lift) {
+        let t1 = w.t_command_s + w.response_s.unwrap();
+        let closures = out
+            .events
+            .iter()
+            .filter(|e| e.kind == "check_valve_closed" && e.t_s > w.t_command_s && e.t_s < t1)
+            .count();
+        eprintln!(
+            "{} → {}: {} valve events, {closures} check valve closures, setback {:.2}°",
+            w.from, w.to, w.open_events, w.max_setback_deg
+        );
+        // In the high position (B supplied, A drained) the trapped oil always closes it;
+        // in the middle position the pilot (A at supply) keeps it open in the lighter
+        // events and the supply orifice alone holds.
+        assert!(
+            closures >= 1,
+            "no check valve closure in {} events",
+            w.open_events
+        );
+        assert!(w.max_setback_deg < 2.0, "setback {}°", w.max_setback_deg);
+    }
+    assert!(s.check_valve_closures >= 10);
+}
+
+#[test]
+fn the_three_load_torque_estimates_agree_within_2_percent() {
+    let (_, _, s) = reference_run();
+    let a = &s.mechanism.as_ref().unwrap().load_audit;
+    eprintln!("{a:?}");
+    assert!(a.rows > 500, "{} flank rows", a.rows);
+    assert!(a.contact_vs_geometric_rms_percent.unwrap() < 2.0);
+    assert!(a.power_balance_events_rms_percent.unwrap() < 2.0);
+}
+
+#[test]
+fn contact_and_table_load_models_respond_within_15_percent() {
+    let (_, _, contact) = reference_run();
+    let table_scene = mechanism_scene(&["load.model=table"]);
+    let out = run_scene(&table_scene, &mut |_| {}).unwrap();
+    let table = summarise_scene(&table_scene, &out);
+    assert_eq!(table.load_model, "table");
+    for (c, t) in contact.switches.iter().zip(&table.switches) {
+        let (rc, rt) = (c.response_s.unwrap(), t.response_s.unwrap());
+        eprintln!("{} → {}: contact {rc:.4} s, table {rt:.4} s", c.from, c.to);
+        assert!(
+            (rc - rt).abs() <= 0.15 * rt,
+            "{} → {}: {rc} vs {rt}",
+            c.from,
+            c.to
+        );
+    }
+}
+
+#[test]
+fn the_same_scene_gives_identical_csv_bytes() {
+    let (scene, out, _) = reference_run();
+    let again = run_scene(scene, &mut |_| {}).unwrap();
+    assert!(
+        run_csv(out) == run_csv(&again),
+        "two runs of the reference mechanism differ"
+    );
+}
