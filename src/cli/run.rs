@@ -93,7 +93,16 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     let _ = if a.json {
         write!(stdout, "{json}")
     } else {
-        print_summary(&mut stdout, &summary, started.elapsed())
+        print_summary(&mut stdout, &summary, started.elapsed()).and_then(|()| match output
+            .phase_seconds
+        {
+            Some(p) => writeln!(
+                stdout,
+                "  wall by phase: hydraulics {:.3} s, rapier {:.3} s, contact read-out {:.3} s, self-lock + rows {:.3} s",
+                p.hydraulics, p.rapier, p.read, p.self_lock_and_rows
+            ),
+            None => Ok(()),
+        })
     };
     if let Some(d) = &output.divergence {
         eprintln!("error: {d}");

@@ -14,7 +14,8 @@
 //!    `I/c` ≈ 3e-5 s is below the step, and oil trapped behind a closed check valve is a
 //!    spring with `ω_n·dt ≈ 2`); springs at mid-step ([`Mechanism::apply`]);
 //! 4. **rapier** — one step of the whole mechanism;
-//! 5. **read** — contacts, the load torque three ways, self-lock from the poses;
+//! 5. **read** — contacts, the load torque three ways (self-lock from the poses is
+//!    evaluated on the output grid, where it is logged);
 //! 6. **record** — on the output grid a [`Sample`] (as the table model writes) and a
 //!    [`Frame`]; the load audit of a frame is the mean over the steps since the previous
 //!    row, its power balance `−Σ F_n Δ(h + δ) / Σ Δθ` over the same steps, `δ` the
@@ -37,12 +38,22 @@ use crate::geometry::Outline;
 use crate::hydraulics::{Actuator, CircuitOutput, IntegratorError, Mode};
 use crate::mechanism::{BODIES, Frame, Mechanism, MechanismError, MechanismSetup, PAIRS};
 
+/// Wall time spent in each phase of a contact run (s). Varies from run to run: it is
+/// reported by `vvl run`'s text summary and the benchmark, never in the JSON outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PhaseSeconds {
+    /// Controls + hydraulic advance + linearisation.
+    pub hydraulics: f64,
+    /// Torques and springs applied, rapier step.
+    pub rapier: f64,
+    /// Contact read-out and the load audit.
+    pub read: f64,
+    /// Self-lock from the poses, output rows and limits (on the output grid).
+    pub self_lock_and_rows: f64,
+}
+
 /// Valve lift above which the valve counts as open (m).
 pub const VALVE_OPEN_M: f64 = 10e-6;
-
-/// Probe increments for the hydraulic linearisation: angle (rad) and speed (rad/s).
-const THETA_PROBE: f64 = 1e-5;
-const OMEGA_PROBE: f64 = 1e-2;
 
 /// The coupled model's state.
 pub struct Coupled {
@@ -105,6 +116,17 @@ impl Coupled {
         setup: &RunSetup,
         events: &mut Vec<Event>,
     ) -> Result<Frame, IntegratorError> {
+        self.step_timed(setup, events, &mut PhaseSeconds::default())
+    }
+
+    /// [`Self::step`], adding the wall time of its phases to `times`.
+    pub fn step_timed(
+        &mut self,
+        setup: &RunSetup,
+        events: &mut Vec<Event>,
+        times: &mut PhaseSeconds,
+    ) -> Result<Frame, IntegratorError> {
+        let clock = std::time::Instant::now();
         let t = self.mech.t;
         let dt = self.mech.world.integration_parameters.dt;
         // 1. controls
@@ -122,24 +144,20 @@ impl Coupled {
         }
         // 2. hydraulics with the body's θ, θ', and the linearisation over the step
         let (theta, omega) = self.mech.sprag_state();
-        let mut probe = self.actuator.clone();
-        let t_w = probe
-            .advance(t, dt, theta, omega + OMEGA_PROBE)?
-            .drive_torque;
-        let mut probe = self.actuator.clone();
-        let t_th = probe
-            .advance(t, dt, theta + THETA_PROBE, omega)?
-            .drive_torque;
         let out = self.actuator.advance(t, dt, theta, omega)?;
         let t0 = out.drive_torque;
-        let c = ((t0 - t_w) / OMEGA_PROBE).max(0.0);
-        let k = ((t0 - t_th) / THETA_PROBE).max(0.0);
+        let (dtheta, domega) = self.actuator.sensitivity(t + dt, dt, theta, omega);
+        let (k, c) = ((-dtheta).max(0.0), (-domega).max(0.0));
+        let t_hyd = clock.elapsed().as_secs_f64();
         // 3. torques
         self.mech.apply(t0, k, c);
         self.last_out = Some(out);
         self.last_drive = t0;
         // 4. rapier, 5. read
-        let frame = self.mech.step();
+        let (frame, t_rapier) = self.mech.step_timed();
+        times.hydraulics += t_hyd;
+        times.rapier += t_rapier;
+        times.read += clock.elapsed().as_secs_f64() - t_hyd - t_rapier;
         // valve separation
         let off_seat = frame.valve_lift > VALVE_OPEN_M;
         let separated = off_seat && frame.pair_force[1] == 0.0 && frame.pair_force[3] == 0.0;
@@ -229,7 +247,8 @@ pub fn run_contact(
     let per_row = (setup.output_step / dt).round().max(1.0) as usize;
     let n_steps = (setup.t_end / dt).round() as usize;
     let mut events = Vec::new();
-    let first = model.mech.frame();
+    let mut first = model.mech.frame();
+    first.lock = model.mech.lock_state();
     let mut samples = vec![model.sample(setup, &first)];
     let mut frames = vec![first];
     let mut divergence = None;
@@ -237,9 +256,10 @@ pub fn run_contact(
     // The retainer's height plus the contact's penetration: the support height of the
     // cam, with the compliance of the contact taken out of the power balance.
     let mut h_geom = frames[0].retainer_h + frames[0].penetration[2];
+    let mut times = PhaseSeconds::default();
     for n in 1..=n_steps {
         let (theta_before, _) = model.mech.sprag_state();
-        let mut frame = match model.step(setup, &mut events) {
+        let mut frame = match model.step_timed(setup, &mut events, &mut times) {
             Ok(f) => f,
             Err(e) => {
                 divergence = Some(diagnose_actuator(model.actuator.circuit(), e));
@@ -257,6 +277,7 @@ pub fn run_contact(
         audit.contact_work += frame.load.contact * (frame.theta - theta_before);
         let mech_fail = mechanism_limits(mech, &frame);
         if n % per_row == 0 || mech_fail.is_some() {
+            let clock = std::time::Instant::now();
             let a = std::mem::take(&mut audit);
             let m = a.n.max(1) as f64;
             frame.load.contact = a.contact / m;
@@ -272,6 +293,7 @@ pub fn run_contact(
             frame.load.turn = a.turn;
             frame.load.work_on_cam = a.contact_work;
             frame.load.work_on_retainer = a.work;
+            frame.lock = model.mech.lock_state();
             let s = model.sample(setup, &frame);
             let fail = mech_fail.or_else(|| limits(setup, &s));
             if fail.is_none() {
@@ -279,6 +301,7 @@ pub fn run_contact(
             }
             samples.push(s);
             frames.push(frame);
+            times.self_lock_and_rows += clock.elapsed().as_secs_f64();
             if let Some(d) = fail {
                 divergence = Some(d);
                 break;
@@ -305,5 +328,6 @@ pub fn run_contact(
         divergence,
         frames,
         load_model: super::LoadModel::Contact,
+        phase_seconds: Some(times),
     })
 }

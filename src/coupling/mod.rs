@@ -7,7 +7,7 @@ pub mod standalone;
 pub mod summary;
 pub mod table_load;
 
-pub use contact::{Coupled, VALVE_OPEN_M, run_contact};
+pub use contact::{Coupled, PhaseSeconds, VALVE_OPEN_M, run_contact};
 pub use mechanism_summary::{LoadAuditReport, MechanismReport, ValveEvent, mechanism_report};
 pub use standalone::{
     Command, Divergence, Event, OMEGA, RunOutput, RunSetup, Sample, Standalone, THETA, run,

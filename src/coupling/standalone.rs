@@ -149,6 +149,8 @@ pub struct RunOutput {
     pub frames: Vec<crate::mechanism::Frame>,
     /// The load model that produced it.
     pub load_model: super::LoadModel,
+    /// Wall time per phase (contact runs; not part of any output file).
+    pub phase_seconds: Option<super::contact::PhaseSeconds>,
 }
 
 /// The ODE system of a stand-alone run: `[θ, θ', circuit states…]`.
@@ -311,6 +313,7 @@ pub fn run(setup: &RunSetup, progress: &mut dyn FnMut(f64)) -> RunOutput {
         divergence,
         frames: Vec::new(),
         load_model: super::LoadModel::Table,
+        phase_seconds: None,
     }
 }
 

@@ -6,6 +6,13 @@
 //! θ and θ' are held at their values at the step start (an explicit, first-order
 //! coupling in `dt`; the stiff pressure dynamics inside the step are integrated with
 //! adaptive sub-steps, so any `dt` from 1e-6 to 1e-3 s is stable).
+//!
+//! [`Actuator::sensitivity`] linearises the drive torque at the end of a step in the
+//! rotor's motion, for a coupling that treats the hydraulic stiffness and damping
+//! implicitly: with `J = ∂f/∂y` of the circuit, one implicit Euler step gives the state's
+//! response `δy = (I − dt·J)⁻¹ dt·(∂f/∂p) δp` to a change `δp` of θ or θ', and
+//! `∂T/∂p = (T(y + δy, p + δp) − T(y, p))/δp` — exact in the limit of pressure dynamics
+//! fast against `dt` (the stiff case the implicit coupling is for) and in the slow limit.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -89,6 +96,57 @@ impl Actuator {
     /// The circuit.
     pub fn circuit(&self) -> &Circuit {
         &self.circuit
+    }
+
+    /// The drive torque's sensitivities `(∂T/∂θ, ∂T/∂θ')` at the end of a step of length
+    /// `dt` (module docs), at the current state with the rotor at `theta`, `omega`. Uses
+    /// the integrator's last Jacobian when it is valid, else a difference one.
+    pub fn sensitivity(&self, t: f64, dt: f64, theta: f64, omega: f64) -> (f64, f64) {
+        let n = self.circuit.layout.end;
+        let frozen = |theta: f64, omega: f64| FrozenRotor {
+            circuit: &self.circuit,
+            theta,
+            omega,
+            spool_target: self.spool_target,
+        };
+        let base = frozen(theta, omega);
+        let mut f0 = DVector::zeros(n);
+        base.rhs(t, &self.y, &mut f0);
+        let own;
+        let j = match self.ws.jacobian() {
+            Some(j) => j,
+            None => {
+                let mut m = DMatrix::zeros(n, n);
+                difference_jacobian(&base, t, &self.y, &f0, &mut m);
+                own = m;
+                &own
+            }
+        };
+        let lu = (DMatrix::identity(n, n) - j * dt).lu();
+        let mut dy = vec![0.0; n];
+        let t0 = self
+            .circuit
+            .eval(theta, omega, self.y.as_slice(), self.spool_target, &mut dy)
+            .drive_torque;
+        let mut d = |theta_p: f64, omega_p: f64, delta: f64| -> f64 {
+            let mut fp = DVector::zeros(n);
+            frozen(theta_p, omega_p).rhs(t, &self.y, &mut fp);
+            let rhs = (fp - &f0) * dt;
+            let Some(s) = lu.solve(&rhs) else {
+                return 0.0;
+            };
+            let y1 = &self.y + s;
+            let t1 = self
+                .circuit
+                .eval(theta_p, omega_p, y1.as_slice(), self.spool_target, &mut dy)
+                .drive_torque;
+            (t1 - t0) / delta
+        };
+        const D_THETA: f64 = 1e-6;
+        const D_OMEGA: f64 = 1e-4;
+        let dtheta = d(theta + D_THETA, omega, D_THETA);
+        let domega = d(theta, omega + D_OMEGA, D_OMEGA);
+        (dtheta, domega)
     }
 
     /// Advances from `t` over `dt` with the rotor at `theta` (rad) turning at `omega`

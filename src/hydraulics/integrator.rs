@@ -254,6 +254,12 @@ impl Workspace {
         }
     }
 
+    /// The Jacobian of the last step if it is still valid (it may be a few steps old:
+    /// it is kept while Newton converges).
+    pub fn jacobian(&self) -> Option<&DMatrix<f64>> {
+        self.j_valid.then_some(&self.j)
+    }
+
     /// Forgets the Jacobian (call after the system changed discontinuously, e.g. a new
     /// valve command): the next step evaluates a new one.
     pub fn invalidate(&mut self) {
@@ -430,8 +436,13 @@ impl Dirk {
         }
         let mut hh = h.max(self.h_min).min(span);
         while t < t_end {
-            let last = t + hh >= t_end - 1e-12 * span.max(1e-300);
-            let step = if last { t_end - t } else { hh };
+            // The rest of the interval in equal steps no longer than hh: the steps of
+            // one call and of the next share one LU of I − hγJ, where a short last step
+            // would need two new factorisations per call.
+            let rest = t_end - t;
+            let pieces = (rest / hh * (1.0 - 1e-9)).ceil().max(1.0);
+            let last = pieces <= 1.0;
+            let step = if last { rest } else { rest / pieces };
             let stale = !w.j_fresh && w.j_valid;
             let iterations = stats.newton_iterations;
             let result = self.step_with(sys, t, y, step, stats, w);

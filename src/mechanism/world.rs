@@ -31,7 +31,7 @@ use rapier2d_f64::prelude::*;
 
 use super::chain::Chain;
 use super::lobe::{LobeError, flat_follower_outline};
-use super::pose_lock::{PoseLock, pose_lock_polygon};
+use super::pose_lock::PoseLock;
 use super::rig::{
     ContactForce, NO_MASS, RigSettings, add_turning_cam_at, contact_forces, penetration, polygon,
 };
@@ -217,7 +217,8 @@ pub struct Frame {
     pub penetration: [f64; 4],
     /// Load torque audit.
     pub load: LoadAudit,
-    /// Self-lock from the poses (None when the retainer does not touch).
+    /// Self-lock from the poses (None when the retainer does not touch, and on the steps
+    /// between output rows: [`Mechanism::lock_state`] is evaluated on the output grid).
     pub lock: Option<PoseLock>,
     /// Valve lift (m), from the seat.
     pub valve_lift: f64,
@@ -572,13 +573,20 @@ impl Mechanism {
 
     /// One rapier step; returns what it produced.
     pub fn step(&mut self) -> Frame {
+        self.step_timed().0
+    }
+
+    /// [`Self::step`] and the wall time of the rapier step alone (s).
+    pub fn step_timed(&mut self) -> (Frame, f64) {
         let dt = self.world.integration_parameters.dt;
         let (theta_before, _) = self.sprag_state();
         let h_before = self.retainer_h();
+        let clock = std::time::Instant::now();
         self.world.step();
+        let wall = clock.elapsed().as_secs_f64();
         self.steps += 1;
         self.t = self.steps as f64 * dt;
-        self.read(theta_before, h_before)
+        (self.read(theta_before, h_before), wall)
     }
 
     fn read(&self, theta_before: f64, h_before: f64) -> Frame {
@@ -622,7 +630,7 @@ impl Mechanism {
         } else {
             f64::NAN
         };
-        let lock = self.lock_state(theta, h);
+        let lock = None;
         let (valve_lift, valve_speed) = self.valve();
         Frame {
             t: self.t,
@@ -650,26 +658,40 @@ impl Mechanism {
         }
     }
 
-    /// Self-lock from the poses: parry's deepest contact between the retainer face and
-    /// the sprag polygon gives the depth, the foot of the perpendicular and, off a
-    /// facet, the contact point; the contact set is the sprag edge lying flush on the
+    /// Self-lock from the current poses: parry's deepest contact between the retainer
+    /// face (a half-space, passed first: NOTES-rapier) and the sprag polygon gives the
+    /// depth and, off a facet, the contact point; the foot of the perpendicular is the
+    /// axis projected onto the face; the contact set is the sprag edge lying flush on the
     /// face to within `patch_tol` (its two ends at depths within that of each other: the
     /// rapier contact is compliant and the end stop lets the cam tilt by thousandths of a
     /// degree), if it is at least `min_width` long, else parry's contact point. Locked
     /// when the foot lies inside a flush patch; margin = distance from the foot to the
     /// nearer end (negative outside).
-    fn lock_state(&self, theta: f64, h: f64) -> Option<PoseLock> {
+    pub fn lock_state(&self) -> Option<PoseLock> {
+        let (theta, _) = self.sprag_state();
+        let h = self.retainer_h();
         let cam = &self.world.colliders[self.h.pairs[2].0];
-        let mut lock = pose_lock_polygon(
-            &self.sprag_poly,
+        let n = Vector::new(-self.s.x, -self.s.y);
+        let face_pose = Pose::from_translation(Vector::new(self.s.x * h, self.s.y * h));
+        let contact = rapier2d_f64::parry::query::contact(
+            &face_pose,
+            &rapier2d_f64::parry::shape::HalfSpace::new(n),
             cam.position(),
-            self.s * h,
-            -self.s,
-            Vec2::zeros(),
+            &self.sprag_poly,
             1e-3,
-            1e-9,
-            self.setup.min_width,
-        )?;
+        )
+        .ok()??;
+        // The foot: the axis projected onto the face line.
+        let foot = self.s * h;
+        let p = Vec2::new(contact.point2.x, contact.point2.y);
+        let u = Vec2::new(-self.s.y, self.s.x);
+        let mut lock = PoseLock {
+            patch: vec![p],
+            foot,
+            locked: false,
+            margin: -(p - foot).dot(&u).abs(),
+            depth: -contact.dist,
+        };
         let alpha = self.setup.shift - theta;
         if let Some((e, x_lo, x_hi)) = self.map.flush_edge(alpha, self.setup.patch_tol)
             && x_hi - x_lo >= self.setup.min_width

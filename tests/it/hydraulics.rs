@@ -586,3 +586,54 @@ fn layout_end_with_conduits(sc: &Scene) -> usize {
     p.conduit_inertance = true;
     vvl::hydraulics::Layout::new(&p, 2).end
 }
+
+#[test]
+fn drive_torque_sensitivity_matches_probe_advances() {
+    // The coupled model's implicit hydraulic stiffness k = −∂T/∂θ and damping
+    // c = −∂T/∂θ' (Actuator::sensitivity, one implicit Euler step) against difference
+    // quotients of two advances over the step (θ + δθ, θ' + δω), on a switch towards
+    // high lift with the rotor moving and then held against the closed check valve
+    // (oil trapped in b: stiff).
+    use vvl::hydraulics::{Actuator, Mode};
+    let sc = scene(&[]);
+    let setup = &sc.setup;
+    let dt = 5e-5;
+    let mut a = Actuator::new(setup.circuit.clone(), Mode::Low, setup.integrator, 1e-6);
+    a.command(Mode::High);
+    let (mut ek, mut rk, mut ec, mut rc) = (0.0, 0.0, 0.0, 0.0);
+    for k in 0..400 {
+        let t = k as f64 * dt;
+        // Moving at −2 rad/s for 10 ms, then pushed back at +0.05 rad/s (a load).
+        let omega = if t < 0.01 { -2.0 } else { 0.05 };
+        let theta = setup.circuit.rotor.swing.1 - 0.02 + omega * (t - 0.01).max(0.0);
+        let probe = |dth: f64, dom: f64| {
+            let mut p = a.clone();
+            p.advance(t, dt, theta + dth, omega + dom)
+                .unwrap()
+                .drive_torque
+        };
+        let t0 = probe(0.0, 0.0);
+        let k_probe = (t0 - probe(1e-5, 0.0)) / 1e-5;
+        let c_probe = (t0 - probe(0.0, 1e-2)) / 1e-2;
+        a.advance(t, dt, theta, omega).unwrap();
+        let (dth, dom) = a.sensitivity(t + dt, dt, theta, omega);
+        let (k_lin, c_lin) = (-dth, -dom);
+        if k % 50 == 0 {
+            eprintln!(
+                "t {t:.4}: k {k_lin:.2} vs {k_probe:.2} N·m/rad, c {c_lin:.5} vs {c_probe:.5} N·m·s/rad"
+            );
+        }
+        ek += (k_lin - k_probe).powi(2);
+        rk += k_probe.powi(2);
+        ec += (c_lin - c_probe).powi(2);
+        rc += c_probe.powi(2);
+    }
+    let (ek, ec) = ((ek / rk).sqrt(), (ec / rc).sqrt());
+    // Measured 34 % and 14 % RMS: implicit Euler against the integrator's SDIRK steps,
+    // mostly at the instant the motion changes (k 2.3 against 1.7 N·m/rad). These only
+    // carry the motion within a step; the coupled responses with either linearisation
+    // differ by 0.25 ms, and the coupled model converges in the step
+    // (mechanism::coupled_response_converges_in_the_mechanical_step).
+    eprintln!("RMS relative difference: k {ek:.3}, c {ec:.3}");
+    assert!(ek < 0.5 && ec < 0.25, "k {ek}, c {ec}");
+}

@@ -352,3 +352,19 @@ fn the_same_scene_gives_identical_csv_bytes() {
         "two runs of the reference mechanism differ"
     );
 }
+
+#[test]
+fn coupled_response_converges_in_the_mechanical_step() {
+    // The first switch (low → middle, against the load) at the reference step and at
+    // half of it.
+    let response = |dt: &str| {
+        let scene = mechanism_scene(&["sim.t_end_s=0.6", &format!("mechanism.step_s={dt}")]);
+        let out = run_scene(&scene, &mut |_| {}).unwrap();
+        summarise_scene(&scene, &out).switches[0]
+            .response_s
+            .unwrap()
+    };
+    let (r1, r2) = (response("5e-5"), response("2.5e-5"));
+    eprintln!("low → middle: {r1:.5} s at 5e-5 s, {r2:.5} s at 2.5e-5 s");
+    assert!((r1 - r2).abs() <= 0.02 * r2, "{r1} vs {r2}");
+}
