@@ -10,7 +10,10 @@ use vvl::geometry::{
     DEFAULT_MIN_MARGIN_M, check,
 };
 use vvl::hydraulics::PortCGeometry;
-use vvl::record::{finish_recording, golden, open_recording, record_check, write_atomic};
+use vvl::record::{
+    connect_stream, finish_recording, flush_stream, golden, open_recording, record_check,
+    write_atomic,
+};
 use vvl::scene::{ProfileForm, load_profile};
 
 use super::{EXIT_FAILED, EXIT_OK, Pair};
@@ -55,8 +58,11 @@ pub struct CheckArgs {
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
     /// Write a Rerun recording (.rrd) of the swing to FILE.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "connect")]
     rrd: Option<PathBuf>,
+    /// Stream the recording to a running viewer (`rerun`): `--connect` or `--connect=HOST[:PORT]`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = "127.0.0.1")]
+    connect: Option<String>,
     /// Add the sampled curve to the report.
     #[arg(long)]
     samples: bool,
@@ -104,6 +110,16 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
             }
         })?;
         finish_recording(rec, staged)?;
+    }
+    if let Some(addr) = &a.connect {
+        let rec = connect_stream("vvl_check", format!("check-{}", profile.name), addr)?;
+        record_check(&rec, &result, profile.outline.vertices()).map_err(|e| {
+            vvl::Error::Record {
+                path: addr.into(),
+                message: e.to_string(),
+            }
+        })?;
+        flush_stream(rec, addr)?;
     }
     if a.json {
         print!("{json}");

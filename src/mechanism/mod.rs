@@ -8,7 +8,6 @@ mod lobe;
 pub mod pose_lock;
 pub mod rig;
 mod spline;
-pub mod sprag_actuated;
 pub mod sprag_retainer;
 mod world;
 

@@ -144,56 +144,44 @@ mod tests {
     use crate::geometry::{CheckParams, FLUSH_TOL_M, Outline, SupportMap, expand};
     use crate::scene::{ProfileForm, load_profile};
 
-    #[test]
-    fn quasi_static_sweep_reproduces_f_times_arm() {
-        // The reference sprag cam swept slowly from 20° to 40° (vertex contact on the
-        // flank between the high and middle locks) under 500 N. The flanks are expanded
-        // with 1 024 segments (the file's default is 64): the contact-point arm is
-        // quantised to about half an edge (NOTES-rapier), 2 % of the torque at 64.
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("profiles/reference_sprag.json");
+    /// Sweeps `profile` (flanks expanded with 1 024 segments) from `from_deg` over 20°
+    /// at 0.5 rad/s under 500 N with the shift direction at `shift_deg`; returns the RMS
+    /// errors (contact vs F·x(θ), contact vs geometric, power vs geometric over 2 ms) and
+    /// the largest retainer height error (m).
+    fn sweep(profile: &str, shift_deg: f64, from_deg: f64) -> (f64, f64, f64, f64) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(profile);
         let profile = load_profile(&path).unwrap();
         let ProfileForm::Facets(facets) = &profile.form else {
-            panic!("the reference profile is in facet form")
+            panic!("the profile is in facet form")
         };
         let outline = Outline::new(&expand(facets, 1024).unwrap(), true).unwrap();
-        let params = CheckParams::default();
+        let shift = shift_deg.to_radians();
         let map = SupportMap::new(&outline);
-        let (theta0, omega, force) = (20f64.to_radians(), 0.5, 500.0);
-        let h0 = map.query(params.shift - theta0).h;
+        let (theta0, omega, force) = (from_deg.to_radians(), 0.5, 500.0);
+        let h0 = map.query(shift - theta0).h;
         let settings = RigSettings {
             dt: 1e-4,
             ..RigSettings::default()
         };
         let mut rig =
-            SpragRetainerRig::new(&outline, params.shift, theta0, omega, h0, force, settings)
-                .unwrap();
+            SpragRetainerRig::new(&outline, shift, theta0, omega, h0, force, settings).unwrap();
         let steps = (20f64.to_radians() / omega / settings.dt) as usize;
         let (mut sq, mut sq_ref, mut max_h) = (0.0, 0.0, 0.0f64);
-        let (mut sq_geo, mut sq_pow, mut sq_win) = (0.0, 0.0, 0.0);
+        let (mut sq_geo, mut sq_win) = (0.0, 0.0);
         // Power balance over 2 ms windows: per step the retainer moves by ~0.1 µm and
         // its contact-compliance jitter dominates Δh.
         const WINDOW: usize = 20;
         let (mut win_pow, mut win_geo) = (0.0, 0.0);
         for k in 0..steps {
             let lt = rig.step();
-            let t = lt.contact;
             let theta = theta0 + omega * rig.t;
-            let q = map.query(params.shift - theta);
+            let q = map.query(shift - theta);
             max_h = max_h.max((rig.retainer_h() - q.h).abs());
             if k > 100 {
                 let t_geom = force * q.arm;
-                if std::env::var_os("VVL_RIG_TRACE").is_some() && k % 300 == 0 {
-                    eprintln!(
-                        "θ {:.3}° torque {t:.5} geom {t_geom:.5} arm {:.4} mm",
-                        theta.to_degrees(),
-                        q.arm * 1e3
-                    );
-                }
-                sq += (t - t_geom).powi(2);
+                sq += (lt.contact - t_geom).powi(2);
                 sq_ref += t_geom.powi(2);
                 sq_geo += (lt.contact - lt.geometric).powi(2);
-                sq_pow += (lt.power - lt.geometric).powi(2);
                 win_pow += lt.power;
                 win_geo += lt.geometric;
                 if (k - 100) % WINDOW == 0 {
@@ -203,20 +191,40 @@ mod tests {
                 }
             }
         }
-        let rms = (sq / sq_ref).sqrt();
-        let (rms_geo, rms_pow) = ((sq_geo / sq_ref).sqrt(), (sq_pow / sq_ref).sqrt());
-        let rms_win = (sq_win / sq_ref).sqrt();
-        eprintln!(
-            "sweep: torque RMS error {rms:e}, retainer height error {max_h:e} m; audit: contact vs geometric {rms_geo:e}, power vs geometric {rms_pow:e} per step, {rms_win:e} over 2 ms"
-        );
-        // The three estimates of the solver audit agree within 2 % RMS (the power
-        // balance over 2 ms windows).
-        assert!(
-            rms_geo < 0.02 && rms_win < 0.02,
-            "audit: {rms_geo}, {rms_win}"
-        );
-        assert!(rms < 0.01, "contact torque vs F·x(θ): {rms}");
-        assert!(max_h < 5e-6, "retainer height vs h(θ): {max_h:e} m");
+        (
+            (sq / sq_ref).sqrt(),
+            (sq_geo / sq_ref).sqrt(),
+            (sq_win / sq_ref).sqrt(),
+            max_h,
+        )
+    }
+
+    #[test]
+    fn quasi_static_sweep_reproduces_f_times_arm() {
+        // Vertex contact on a flank under a constant 500 N: the reference sprag cam from
+        // 20° to 40° (between the high and middle locks), the mechanism's from 65° to 85°
+        // (between the middle and low locks). With the file's 64 flank segments the
+        // contact-point arm is quantised to about half an edge (NOTES-rapier): 2 % at 64.
+        for (profile, shift, from) in [
+            ("profiles/reference_sprag.json", 90.0, 20.0),
+            ("profiles/mechanism_sprag.json", 180.0, 65.0),
+        ] {
+            let (rms, rms_geo, rms_win, max_h) = sweep(profile, shift, from);
+            eprintln!(
+                "{profile}: torque RMS error {rms:e}, retainer height error {max_h:e} m; audit: contact vs geometric {rms_geo:e}, power vs geometric {rms_win:e} over 2 ms"
+            );
+            // The three estimates of the solver audit agree within 2 % RMS (the power
+            // balance over 2 ms windows).
+            assert!(
+                rms_geo < 0.02 && rms_win < 0.02,
+                "{profile}: audit {rms_geo}, {rms_win}"
+            );
+            assert!(rms < 0.01, "{profile}: contact torque vs F·x(θ): {rms}");
+            assert!(
+                max_h < 5e-6,
+                "{profile}: retainer height vs h(θ): {max_h:e} m"
+            );
+        }
     }
 
     #[test]

@@ -13,8 +13,8 @@ pub use atomic::{Staged, write_atomic};
 pub use check_rrd::{FACE_HALF_LENGTH_MM, SWING_TIMELINE, record_check, swing_tick};
 pub use csv::{MECHANISM_COLUMNS, RUN_COLUMNS, run_csv};
 pub use run_rrd::{
-    FORCE_N_PER_MM, RUN_APP_ID, RecordTarget, SIM_TIME, STEP, record_run, record_run_file,
-    record_run_to, run_blueprint,
+    FORCE_N_PER_MM, RUN_APP_ID, RecordTarget, SIM_TIME, STEP, connect_stream, flush_stream,
+    record_run, record_run_file, record_run_to, run_blueprint,
 };
 
 use std::path::Path;

@@ -82,23 +82,50 @@ pub fn record_run_to(
             finish_recording(rec, staged)
         }
         RecordTarget::Connect(addr) => {
-            let err = |e: &dyn std::fmt::Display| Error::Record {
+            let rec = connect_stream(RUN_APP_ID, rec_id, addr)?;
+            record_run(&rec, scene, out, summary, record_every).map_err(|e| Error::Record {
                 path: addr.into(),
                 message: e.to_string(),
-            };
-            let host_port = if addr.contains(':') {
-                addr.clone()
-            } else {
-                format!("{addr}:9876")
-            };
-            let rec = rerun::RecordingStreamBuilder::new(RUN_APP_ID)
-                .recording_id(rec_id)
-                .connect_grpc_opts(format!("rerun+http://{host_port}/proxy"))
-                .map_err(|e| err(&e))?;
-            record_run(&rec, scene, out, summary, record_every).map_err(|e| err(&e))?;
-            rec.flush_blocking().map_err(|e| err(&e))
+            })?;
+            flush_stream(rec, addr)
         }
     }
+}
+
+/// A recording streamed to a running viewer's gRPC proxy at `addr` (`HOST[:PORT]`,
+/// port 9876 by default).
+pub fn connect_stream(
+    app_id: &'static str,
+    recording_id: String,
+    addr: &str,
+) -> Result<RecordingStream> {
+    let host_port = if addr.contains(':') {
+        addr.to_string()
+    } else {
+        format!("{addr}:9876")
+    };
+    let rec = rerun::RecordingStreamBuilder::new(app_id)
+        .recording_id(recording_id)
+        .connect_grpc_opts(format!("rerun+http://{host_port}/proxy"))
+        .map_err(|e| Error::Record {
+            path: addr.into(),
+            message: e.to_string(),
+        })?;
+    // Find out now whether a viewer listens: with none, a large recording fills the
+    // stream's queue and blocks instead of failing.
+    rec.flush_blocking().map_err(|e| Error::Record {
+        path: addr.into(),
+        message: e.to_string(),
+    })?;
+    Ok(rec)
+}
+
+/// Flushes a streamed recording (fails when no viewer took it).
+pub fn flush_stream(rec: RecordingStream, addr: &str) -> Result<()> {
+    rec.flush_blocking().map_err(|e| Error::Record {
+        path: addr.into(),
+        message: e.to_string(),
+    })
 }
 
 /// Writes the recording of a run to `path` (every output row).

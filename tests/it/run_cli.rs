@@ -430,3 +430,183 @@ fn connect_to_a_missing_viewer_fails_cleanly() {
     assert!(r.stderr.contains("127.0.0.1:1"), "{}", r.stderr);
     assert!(!r.stderr.contains("panicked"));
 }
+
+#[test]
+fn mechanism_recording_has_every_body_and_contact_pair() {
+    // The contact-load run of the reference mechanism: every body's outline (static)
+    // and transform, the slide guide and valve seat, the four contact pairs' points and
+    // force arrows, and the audit's three load torques; arrows equal the CSV's forces.
+    let Some(py) = rerun_python() else { return };
+    let dir = tempdir();
+    let (rrd, csv) = (dir.path().join("mech.rrd"), dir.path().join("mech.csv"));
+    let r = vvl([
+        "run",
+        "scenes/mechanism.json",
+        "--quiet",
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--set",
+        "sim.t_end_s=0.05",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    rrd_verify(&py, &rrd);
+    let pairs = vvl::mechanism::PAIRS;
+    let force_paths: Vec<String> = pairs
+        .iter()
+        .map(|p| format!("contacts/{p}/force"))
+        .collect();
+    let mut wanted: Vec<&str> = force_paths.iter().map(String::as_str).collect();
+    wanted.push("plots/valve_lift_mm");
+    let dump = rrd_read(&py, &rrd, &wanted);
+    let ents = dump["entities"].as_object().unwrap();
+    let mut paths: Vec<String> = Vec::new();
+    for b in vvl::mechanism::BODIES {
+        paths.push(format!("mechanism/{b}"));
+        paths.push(format!("mechanism/{b}/outline"));
+    }
+    for p in pairs {
+        paths.push(format!("contacts/{p}/points"));
+        paths.push(format!("contacts/{p}/force"));
+    }
+    for p in [
+        "mechanism/slide_guide",
+        "mechanism/valve_seat",
+        "mechanism/retainer/face",
+        "self_lock/patch",
+        "self_lock/foot",
+        "self_lock/locked",
+        "self_lock/margin_mm",
+        "plots/valve_lift_mm",
+        "plots/pivot_mm",
+        "plots/swing_deg",
+        "plots/pressure_mpa/a1",
+        "plots/pressure_mpa/b2",
+        "plots/torque_nm/drive",
+        "plots/torque_nm/load_contact",
+        "plots/torque_nm/load_geometric",
+        "plots/torque_nm/load_power",
+        "plots/flow_lpm/leak",
+        "plots/valve_mode",
+        "events",
+    ] {
+        paths.push(p.to_string());
+    }
+    for p in &paths {
+        assert!(ents.contains_key(p.as_str()), "missing {p}");
+    }
+    for b in vvl::mechanism::BODIES {
+        assert_eq!(
+            ents[&format!("mechanism/{b}/outline")]["static_rows"],
+            1,
+            "{b}"
+        );
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| -> Vec<f64> {
+        let c = header.iter().position(|&h| h == name).unwrap();
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(c).unwrap().parse().unwrap())
+            .collect()
+    };
+    let lift = column("valve_lift_mm");
+    assert_eq!(
+        ents["plots/valve_lift_mm"]["rows"].as_u64().unwrap() as usize,
+        lift.len()
+    );
+    let mut pushed = 0;
+    for p in pairs {
+        let logged = column(&format!("force_{p}_n"));
+        let arrows = dump["values"][format!("contacts/{p}/force")]["columns"]
+            .as_object()
+            .unwrap();
+        let vcol = arrows
+            .keys()
+            .find(|k| k.contains("vectors"))
+            .cloned()
+            .unwrap();
+        let rows = arrows[&vcol].as_array().unwrap();
+        assert_eq!(rows.len(), logged.len(), "{p}: one row per output step");
+        for (row, f) in rows.iter().zip(&logged) {
+            let total: f64 = row
+                .as_array()
+                .map(|v| {
+                    v.iter()
+                        .map(|xy| {
+                            (xy[0].as_f64().unwrap().powi(2) + xy[1].as_f64().unwrap().powi(2))
+                                .sqrt()
+                        })
+                        .sum()
+                })
+                .unwrap_or(0.0);
+            assert!(
+                (total * vvl::record::FORCE_N_PER_MM - f).abs() < 1e-3 * f.max(1.0),
+                "{p}: {total} mm of arrows vs {f} N"
+            );
+            if *f > 100.0 {
+                pushed += 1;
+            }
+        }
+    }
+    assert!(pushed > 10, "the valve event carries force");
+}
+
+#[test]
+fn check_and_run_stream_to_a_live_viewer() {
+    // `--connect` against a real gRPC server (`rerun --serve-grpc` from the pinned SDK),
+    // and against none: exit 3 naming the address, no hang (the recording's queue would
+    // otherwise fill and block).
+    let Some(py) = rerun_python() else { return };
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut server = std::process::Command::new(py.with_file_name("rerun"))
+        .args([
+            "--serve-grpc",
+            "--bind",
+            "127.0.0.1",
+            "--port",
+            &port.to_string(),
+        ])
+        .env("RERUN_ANALYTICS", "off")
+        .env("CI", "1")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("rerun --serve-grpc");
+    let addr = format!("--connect=127.0.0.1:{port}");
+    let mut ok = false;
+    for _ in 0..50 {
+        if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
+            ok = true;
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    assert!(ok, "the viewer did not start listening");
+    let check = vvl(["check", "profiles/reference_sprag.json", &addr]);
+    let run = vvl([
+        "run",
+        "scenes/mechanism.json",
+        "--quiet",
+        "--set",
+        "sim.t_end_s=0.01",
+        &addr,
+    ]);
+    let _ = server.kill();
+    let _ = server.wait();
+    assert_eq!(check.code, 0, "{}", check.stderr);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let missing = vvl([
+        "check",
+        "profiles/reference_sprag.json",
+        "--connect=127.0.0.1:1",
+    ]);
+    assert_eq!(missing.code, 3, "{}", missing.stderr);
+    assert!(missing.stderr.contains("127.0.0.1:1"), "{}", missing.stderr);
+}

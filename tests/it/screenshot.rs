@@ -1,22 +1,25 @@
-//! The reference run rendered by the real Rerun viewer, headless (NOTES-rerun recipe):
-//! the PNG exists, has the expected size and is not blank.
+//! The reference mechanism's run rendered by the real Rerun viewer, headless
+//! (NOTES-rerun recipe): the PNG exists, has the expected size and is not blank.
 
 use std::process::Command;
 
 use crate::common::{repo, rerun_python, tempdir, vvl};
 
 #[test]
-fn reference_run_renders_in_the_viewer() {
+fn mechanism_run_renders_in_the_viewer() {
     let Some(py) = rerun_python() else { return };
     let dir = tempdir();
     let rrd = dir.path().join("reference.rrd");
     let png = dir.path().join("reference.png");
+    // The first switch (low → middle) with the contact load.
     let r = vvl([
         "run",
-        "scenes/reference.json",
+        "scenes/mechanism.json",
         "--quiet",
+        "--set",
+        "sim.t_end_s=0.6",
         "--record-every",
-        "10",
+        "2",
         "--rrd",
         rrd.to_str().unwrap(),
     ]);
@@ -62,6 +65,6 @@ fn reference_run_renders_in_the_viewer() {
     );
     // Keep it as a test artefact next to the build.
     let keep =
-        std::path::PathBuf::from(env!("CARGO_BIN_EXE_vvl")).with_file_name("reference-run.png");
+        std::path::PathBuf::from(env!("CARGO_BIN_EXE_vvl")).with_file_name("mechanism-run.png");
     let _ = std::fs::copy(&png, keep);
 }
