@@ -39,8 +39,11 @@ fn main() {
     vvl::record::record_run_file(&rrd, &scene, &out, &summary).expect("record");
     let rec = t.elapsed().as_secs_f64();
     let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
-    let table = load_scene(&path, &[format!("sim.t_end_s={t_sim}"), "load.model=table".into()])
-        .expect("scene");
+    let table = load_scene(
+        &path,
+        &[format!("sim.t_end_s={t_sim}"), "load.model=table".into()],
+    )
+    .expect("scene");
     let t = Instant::now();
     run_scene(&table, &mut |_| {}).expect("table run");
     let wall_table = t.elapsed().as_secs_f64();

@@ -122,7 +122,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
         flush_stream(rec, addr)?;
     }
     if a.json {
-        print!("{json}");
+        out!("{json}");
     } else {
         print_summary(&report, matches!(profile.form, ProfileForm::Facets(_)));
     }
@@ -160,20 +160,25 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
 }
 
 fn print_summary(r: &CheckReport, from_facets: bool) {
-    println!(
+    outln!(
         "profile {} ({} vertices{}, {})",
         r.profile,
         r.vertices,
         if from_facets { " from facets" } else { "" },
         r.orientation
     );
-    println!(
+    outln!(
         "shift {}°, swing {}°…{}°, middle {}°, dead band ±{:.3}°, μ = {}",
-        r.shift_deg, r.swing_deg[0], r.swing_deg[1], r.middle_deg, r.dead_band_deg, r.friction
+        r.shift_deg,
+        r.swing_deg[0],
+        r.swing_deg[1],
+        r.middle_deg,
+        r.dead_band_deg,
+        r.friction
     );
-    println!("locks:");
+    outln!("locks:");
     for l in &r.locks {
-        println!(
+        outln!(
             "  θ = {:9.4}°  retainer {:8.4} mm  margin {:7.4} mm  width {:7.4} mm  basin {:8.3}°…{:8.3}°{}{}",
             l.theta_deg,
             l.retainer_mm,
@@ -190,10 +195,10 @@ fn print_summary(r: &CheckReport, from_facets: bool) {
         );
     }
     if r.locks.is_empty() {
-        println!("  none");
+        outln!("  none");
     }
     let unstable: Vec<String> = r.unstable_deg.iter().map(|u| format!("{u:.4}°")).collect();
-    println!(
+    outln!(
         "unstable points: {}",
         if unstable.is_empty() {
             "none".into()
@@ -201,9 +206,9 @@ fn print_summary(r: &CheckReport, from_facets: bool) {
             unstable.join(", ")
         }
     );
-    println!("checks:");
+    outln!("checks:");
     for c in &r.checks {
-        println!(
+        outln!(
             "  {:4}  {:28} {:>12}  (limit {})",
             if c.ok { "ok" } else { "FAIL" },
             c.name,
@@ -211,5 +216,5 @@ fn print_summary(r: &CheckReport, from_facets: bool) {
             c.limit
         );
     }
-    println!("valid: {}", if r.valid { "yes" } else { "NO" });
+    outln!("valid: {}", if r.valid { "yes" } else { "NO" });
 }

@@ -49,7 +49,7 @@ pub fn run(a: ExpandArgs) -> anyhow::Result<u8> {
     };
     match &a.out {
         Some(path) => write_atomic(path, text.as_bytes())?,
-        None => print!("{text}"),
+        None => out!("{text}"),
     }
     Ok(EXIT_OK)
 }

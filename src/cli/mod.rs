@@ -3,6 +3,23 @@
 //! Exit codes: 0 ok, 1 a check failed (invalid profile, golden mismatch), 2 bad input,
 //! 3 the run itself failed (e.g. an output could not be written).
 
+/// `println!` to stdout that ignores a closed pipe (`vvl check … | head` is not an
+/// error of the check).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// `print!` to stdout that ignores a closed pipe.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 mod check;
 mod expand;
 mod run;

@@ -338,10 +338,15 @@ fn reference_scene_converges_in_tolerance_and_output_step() {
     );
 }
 
+/// The newest modification time of the library's sources under `dir` (the binary's
+/// `src/cli` and `src/main.rs` are not in the library and do not relink it).
 fn newest_source(dir: &Path) -> std::time::SystemTime {
     let mut newest = std::time::SystemTime::UNIX_EPOCH;
     for e in std::fs::read_dir(dir).unwrap().flatten() {
         let p = e.path();
+        if p.ends_with("src/cli") || p.ends_with("src/main.rs") {
+            continue;
+        }
         let t = if p.is_dir() {
             newest_source(&p)
         } else {
