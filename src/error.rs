@@ -23,12 +23,12 @@ pub enum Error {
     #[error("{0}")]
     Param(String),
     /// Reading an input failed.
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read: {cause}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause (in the message, not chained: printed once).
+        cause: std::io::Error,
     },
     /// Writing an output failed (nothing was left half-written).
     #[error("{}: cannot write: {message}", path.display())]

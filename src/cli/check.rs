@@ -133,9 +133,9 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
             write_atomic(golden_path, json.as_bytes())?;
             eprintln!("blessed {}", golden_path.display());
         } else {
-            let text = std::fs::read_to_string(golden_path).map_err(|source| vvl::Error::Read {
+            let text = std::fs::read_to_string(golden_path).map_err(|cause| vvl::Error::Read {
                 path: golden_path.clone(),
-                source,
+                cause,
             })?;
             let expected: serde_json::Value = vvl::scene::json::parse(golden_path, &text)?;
             let actual: serde_json::Value =

@@ -63,9 +63,9 @@ pub struct IntermediateCam {
 
 /// Loads an intermediate cam profile.
 pub fn load_intermediate(path: &Path) -> Result<IntermediateCam> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     let raw: RawIntermediate = super::json::parse(path, &text)?;
     if raw.name.trim().is_empty() {

@@ -30,9 +30,9 @@ struct RawTable {
 /// Loads a lift table; `angle` is the CSV header's angle column (`cam_deg` or
 /// `lever_deg`).
 pub fn load_lift_table(path: &Path, angle: &str) -> Result<LiftTable> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     let (name, rows, location): (String, Vec<[f64; 2]>, Vec<String>) = if path
         .extension()

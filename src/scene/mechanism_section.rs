@@ -32,7 +32,7 @@ use super::intermediate::load_intermediate;
 use super::lift_table::load_lift_table;
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
-use crate::mechanism::{Chain, MechanismSetup, RigSettings};
+use crate::mechanism::{Chain, MechanismSetup, RigSettings, min_curvature_radius};
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -150,6 +150,32 @@ pub(super) fn build(raw: &RawMechanism, cx: &Context) -> Result<MechanismSetup> 
         output_base: inter.base_radius,
         lash: range(f, "valve_lash_mm", raw.valve_lash_mm, 0.0, 5.0)? * 1e-3,
     };
+    // The followers must be able to follow their cams (ρ = base + lift + lift'' > 0).
+    let (rho, at) = min_curvature_radius(&chain.lobe, chain.lobe_base, 7200);
+    if !(rho > 0.0) {
+        return Err(err(
+            f,
+            "lobe_base_radius_mm",
+            format!(
+                "the flat follower face cannot follow the lobe {}: radius of curvature {:.3} mm at cam angle {:.2}° (base radius + lift + lift'' must stay > 0; use a larger base radius or a gentler lift)",
+                raw.lobe_table,
+                rho * 1e3,
+                at.to_degrees()
+            ),
+        ));
+    }
+    let (rho, at) = min_curvature_radius(&chain.output, chain.output_base, 7200);
+    if !(rho > 0.0) {
+        return Err(Error::input(
+            base.join(&raw.intermediate_cam),
+            "output_contour",
+            format!(
+                "the tappet's flat face cannot follow the output contour: radius of curvature {:.3} mm at lever angle {:.2}°",
+                rho * 1e3,
+                at.to_degrees()
+            ),
+        ));
+    }
     let p = &raw.polygons;
     if !(64..=200_000).contains(&p.lobe_vertices) {
         return Err(err(
@@ -316,4 +342,27 @@ pub(super) fn build(raw: &RawMechanism, cx: &Context) -> Result<MechanismSetup> 
         chain,
     };
     Ok(setup)
+}
+
+/// Checks that the follower face reaches the lobe over a whole revolution with the pivot
+/// at each of the retainer positions `h` (m) of the locks; the error names the camshaft
+/// axis key.
+pub(super) fn check_reach(file: &Path, m: &MechanismSetup, hs: &[f64]) -> Result<()> {
+    for &h in hs {
+        let lift = m.level_lift(h);
+        if !lift.is_finite() {
+            let p = m.pivot_at(h);
+            return Err(err(
+                file,
+                "camshaft_axis_mm",
+                format!(
+                    "the intermediate cam's follower face cannot stay on the lobe with the pivot at ({:.3}, {:.3}) mm (retainer at {:.3} mm): move the camshaft axis or change the face",
+                    p.x * 1e3,
+                    p.y * 1e3,
+                    h * 1e3
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -70,9 +70,9 @@ struct RawFacet {
 
 /// Loads a profile file (`.csv` as CSV, anything else as JSON).
 pub fn load_profile(path: &Path) -> Result<Profile> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     if path
         .extension()

@@ -334,9 +334,9 @@ fn has_path(root: &Value, key: &str) -> bool {
 
 /// Loads the scene at `path` with `--set` overrides.
 pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     let mut value: Value = super::json::parse(path, &text)?;
     for s in sets {
@@ -371,6 +371,15 @@ pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
         )?),
         None => None,
     };
+    if let Some(m) = &mechanism {
+        let map = crate::geometry::SupportMap::new(&profile.outline);
+        let hs: Vec<f64> = setup
+            .targets
+            .iter()
+            .map(|&th| map.query(check.params.shift - th).h)
+            .collect();
+        mechanism_section::check_reach(path, m, &hs)?;
+    }
     if raw.load.model == LoadModel::Contact && mechanism.is_none() {
         return Err(v.err(
             "load.model",

@@ -610,3 +610,123 @@ fn check_and_run_stream_to_a_live_viewer() {
     assert_eq!(missing.code, 3, "{}", missing.stderr);
     assert!(missing.stderr.contains("127.0.0.1:1"), "{}", missing.stderr);
 }
+
+#[test]
+fn bad_mechanism_input_names_the_key() {
+    let bad_mech = |sets: &[&str], expect: &[&str]| {
+        let mut args = vec!["run", "scenes/mechanism.json", "--quiet"];
+        for s in sets {
+            args.push("--set");
+            args.push(s);
+        }
+        let r = vvl(&args);
+        assert_eq!(r.code, 2, "{sets:?}: {}", r.stderr);
+        for e in expect {
+            assert!(r.stderr.contains(e), "{sets:?}: `{e}` not in: {}", r.stderr);
+        }
+        assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    };
+    bad_mech(
+        &["mechanism.lobe_base_radius_mm=8"],
+        &[
+            "mechanism.lobe_base_radius_mm",
+            "cannot follow the lobe",
+            "cam angle",
+        ],
+    );
+    bad_mech(
+        &["mechanism.camshaft_axis_mm=[-30,10]"],
+        &["mechanism.camshaft_axis_mm", "cannot stay on the lobe"],
+    );
+    bad_mech(
+        &["mechanism.contact.bogus=1"],
+        &["mechanism.contact.bogus", "unknown field"],
+    );
+    bad_mech(
+        &["mechanism.lobe_table=nope.csv"],
+        &["nope.csv", "cannot read"],
+    );
+    bad_mech(&["mechanism.step_s=3e-5"], &["mechanism.step_s", "divide"]);
+    bad_mech(
+        &["mechanism.valve_spring.preload_n=-1"],
+        &["mechanism.valve_spring.preload_n"],
+    );
+    bad_mech(
+        &["mechanism.polygons.lobe_vertices=10"],
+        &["mechanism.polygons.lobe_vertices"],
+    );
+    bad_mech(
+        &["load.model=table", "mechanism.intermediate_cam_mass_g=0"],
+        &["mechanism.intermediate_cam_mass_g"],
+    );
+    // A lift table with a unit mix-up and a lobe file that is not monotonic.
+    let dir = tempdir();
+    let lobe = write(dir.path(), "lobe.csv", "cam_deg,lift_in\n0,0\n10,0.1\n");
+    let r = vvl([
+        "run",
+        "scenes/mechanism.json",
+        "--quiet",
+        "--set",
+        &format!("mechanism.lobe_table={}", lobe.display()),
+    ]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("line 1") && r.stderr.contains("cam_deg,lift_mm"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn a_mechanism_runaway_stops_with_a_diagnosis_and_complete_outputs() {
+    // A penetration limit below what the valve event's contacts sink: the run stops in
+    // the first valve event naming the contact pair; the CSV and the recording run up to
+    // that row.
+    let dir = tempdir();
+    let (csv, json, rrd) = (
+        dir.path().join("d.csv"),
+        dir.path().join("d.json"),
+        dir.path().join("d.rrd"),
+    );
+    let r = vvl([
+        "run",
+        "scenes/mechanism.json",
+        "--quiet",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--out",
+        json.to_str().unwrap(),
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--set",
+        "mechanism.max_penetration_mm=0.001",
+    ]);
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("penetration") && r.stderr.contains("contact pair"),
+        "{}",
+        r.stderr
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(s["status"], "diverged");
+    let t = s["diagnosis"]["t_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 0.06, "{t}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let t_last: f64 = text
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (t_last - t).abs() < 1e-9,
+        "the CSV runs up to the divergence: {t_last} vs {t}"
+    );
+    if let Some(py) = rerun_python() {
+        rrd_verify(&py, &rrd);
+    }
+}
