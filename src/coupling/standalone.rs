@@ -320,34 +320,38 @@ pub fn run(setup: &RunSetup, progress: &mut dyn FnMut(f64)) -> RunOutput {
 /// The diagnosis of an integrator failure of the coupled model's actuator (its states
 /// are the circuit's alone).
 pub(crate) fn diagnose_actuator(circuit: &Circuit, e: IntegratorError) -> Divergence {
-    match e {
-        IntegratorError::NonFinite { t, index } => Divergence {
-            t_s: t,
-            quantity: circuit.layout.name(index).unwrap_or("state").into(),
-            location: format!("hydraulic state component {index}"),
-            detail: "became NaN or infinite".into(),
-        },
-        IntegratorError::StepTooSmall { t, h_min } => Divergence {
-            t_s: t,
-            quantity: "integrator step".into(),
-            location: "hydraulics".into(),
-            detail: format!("the step fell below {h_min:e} s"),
-        },
-    }
+    diagnose_named(e, |index| {
+        (
+            circuit.layout.name(index).unwrap_or("state").into(),
+            format!("hydraulic state component {index}"),
+        )
+    })
 }
 
 fn diagnose(circuit: &Circuit, e: IntegratorError) -> Divergence {
+    diagnose_named(e, |index| match index {
+        THETA => ("swing angle".into(), format!("state component {index}")),
+        OMEGA => ("swing speed".into(), format!("state component {index}")),
+        i => (
+            circuit.layout.name(i).unwrap_or("state").into(),
+            format!("state component {index}"),
+        ),
+    })
+}
+
+/// The diagnosis of an integrator failure, `name` giving the quantity and location of a
+/// state component.
+fn diagnose_named(e: IntegratorError, name: impl Fn(usize) -> (String, String)) -> Divergence {
     match e {
-        IntegratorError::NonFinite { t, index } => Divergence {
-            t_s: t,
-            quantity: match index {
-                THETA => "swing angle".into(),
-                OMEGA => "swing speed".into(),
-                i => circuit.layout.name(i).unwrap_or("state").into(),
-            },
-            location: format!("state component {index}"),
-            detail: "became NaN or infinite".into(),
-        },
+        IntegratorError::NonFinite { t, index } => {
+            let (quantity, location) = name(index);
+            Divergence {
+                t_s: t,
+                quantity,
+                location,
+                detail: "became NaN or infinite".into(),
+            }
+        }
         IntegratorError::StepTooSmall { t, h_min } => Divergence {
             t_s: t,
             quantity: "integrator step".into(),

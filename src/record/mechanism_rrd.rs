@@ -21,12 +21,12 @@
 //! body angle φ as −φ, so the mechanism appears as drawn on paper, valve at the bottom.
 
 use rerun::{
-    Angle, Arrows2D, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, Scalars,
-    SeriesLines, StateChange, TextLog, Transform3D,
+    Angle, Arrows2D, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, SeriesLines,
+    StateChange, Transform3D,
 };
 
 use super::csv::LPM_PER_M3_S;
-use super::run_rrd::{FORCE_N_PER_MM, SIM_TIME, STEP};
+use super::run_rrd::{FORCE_N_PER_MM, SIM_TIME, STEP, log_events_until, row_index, send_series};
 use crate::coupling::RunOutput;
 use crate::geometry::{Vec2, unit};
 use crate::mechanism::{BODIES, MechanismSetup, PAIRS, flat_follower_outline};
@@ -268,30 +268,11 @@ pub fn record_contact_run(
         for (col, v) in series.iter_mut().zip(values) {
             col.push(v);
         }
-        while events.peek().is_some_and(|e| e.t_s <= x.t) {
-            if let Some(e) = events.next() {
-                rec.log(
-                    "events",
-                    &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
-                )?;
-            }
-        }
+        log_events_until(rec, &mut events, x.t)?;
     }
-    for e in events {
-        rec.log(
-            "events",
-            &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
-        )?;
-    }
-    let index = || {
-        [
-            rerun::TimeColumn::new_duration_secs(SIM_TIME, times.iter().copied()),
-            rerun::TimeColumn::new_sequence(STEP, steps.iter().copied()),
-        ]
-    };
-    for (path, col) in SERIES.iter().zip(series) {
-        rec.send_columns(*path, index(), Scalars::new(col).columns_of_unit_batches()?)?;
-    }
+    log_events_until(rec, &mut events, f64::INFINITY)?;
+    let index = || row_index(&times, &steps);
+    send_series(rec, &SERIES, series, &times, &steps)?;
     for (b, body) in BODIES.iter().enumerate() {
         rec.send_columns(
             format!("mechanism/{body}"),

@@ -321,32 +321,13 @@ pub fn record_run(
         for (col, v) in series.iter_mut().zip(values) {
             col.push(v);
         }
-        while events.peek().is_some_and(|e| e.t_s <= x.t) {
-            if let Some(e) = events.next() {
-                rec.log(
-                    "events",
-                    &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
-                )?;
-            }
-        }
+        log_events_until(rec, &mut events, x.t)?;
     }
-    for e in events {
-        rec.log(
-            "events",
-            &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
-        )?;
-    }
+    log_events_until(rec, &mut events, f64::INFINITY)?;
     // Everything per row goes as columns, one chunk per entity: far cheaper than a
     // `log` call per row and entity.
-    let index = || {
-        [
-            rerun::TimeColumn::new_duration_secs(SIM_TIME, times.iter().copied()),
-            rerun::TimeColumn::new_sequence(STEP, steps.iter().copied()),
-        ]
-    };
-    for (path, col) in SERIES.iter().zip(series) {
-        rec.send_columns(*path, index(), Scalars::new(col).columns_of_unit_batches()?)?;
-    }
+    let index = || row_index(&times, &steps);
+    send_series(rec, &SERIES, series, &times, &steps)?;
     rec.send_columns(
         "mechanism/sprag_cam",
         index(),
@@ -378,6 +359,47 @@ pub fn record_run(
         index(),
         Points2D::new(feet).columns_of_unit_batches()?,
     )?;
+    Ok(())
+}
+
+/// Logs the run's events up to time `t` (all of them for `t = ∞`) to `events`.
+pub(super) fn log_events_until<'a>(
+    rec: &RecordingStream,
+    events: &mut std::iter::Peekable<impl Iterator<Item = &'a crate::coupling::Event>>,
+    t: f64,
+) -> std::result::Result<(), rerun::RecordingStreamError> {
+    while let Some(e) = events.next_if(|e| e.t_s <= t) {
+        rec.log(
+            "events",
+            &TextLog::new(format!("{:.4} s {}: {}", e.t_s, e.kind, e.detail)),
+        )?;
+    }
+    Ok(())
+}
+
+/// The `sim_time` and `step` index of the recorded rows.
+pub(super) fn row_index(times: &[f64], steps: &[i64]) -> [rerun::TimeColumn; 2] {
+    [
+        rerun::TimeColumn::new_duration_secs(SIM_TIME, times.iter().copied()),
+        rerun::TimeColumn::new_sequence(STEP, steps.iter().copied()),
+    ]
+}
+
+/// Sends each scalar series as one column chunk on the rows' index.
+pub(super) fn send_series(
+    rec: &RecordingStream,
+    paths: &[&str],
+    series: Vec<Vec<f64>>,
+    times: &[f64],
+    steps: &[i64],
+) -> std::result::Result<(), rerun::RecordingStreamError> {
+    for (path, col) in paths.iter().zip(series) {
+        rec.send_columns(
+            *path,
+            row_index(times, steps),
+            Scalars::new(col).columns_of_unit_batches()?,
+        )?;
+    }
     Ok(())
 }
 
