@@ -111,7 +111,9 @@ pub struct Event {
     /// Time (s).
     pub t_s: f64,
     /// Kind: `mode_command`, `check_valve_closed`, `check_valve_opened`,
-    /// `lock_reached`, `cavitation_start`, `cavitation_end`, `diverged`.
+    /// `lock_reached`, `lock_lost` (the swing leaves the response band of the lock it
+    /// was at), `cavitation_start`, `cavitation_end`, `valve_separation_start`,
+    /// `valve_separation_end` (contact load), `diverged`.
     pub kind: &'static str,
     /// Human-readable detail with the value.
     pub detail: String,
@@ -435,6 +437,29 @@ pub(crate) fn log_events(
             kind: "lock_reached",
             detail: format!("{} at {:.3}°", s.mode.name(), s.theta.to_degrees()),
         });
+    }
+    // Leaving the band of the lock last reached (or of the initial one): after a
+    // command, or pushed off. Passing through another lock's band is not losing it.
+    let held = match events
+        .iter()
+        .rev()
+        .find(|e| e.kind == "lock_reached" || e.kind == "lock_lost")
+    {
+        Some(e) if e.kind == "lock_reached" => [Mode::High, Mode::Middle, Mode::Low]
+            .into_iter()
+            .find(|m| e.detail.starts_with(m.name())),
+        Some(_) => None,
+        None => Some(setup.initial_mode),
+    };
+    if let Some(mode) = held {
+        let target = setup.target(mode);
+        if (p.theta - target).abs() <= band && (s.theta - target).abs() > band {
+            events.push(Event {
+                t_s: s.t,
+                kind: "lock_lost",
+                detail: format!("{} at {:.3}°", mode.name(), s.theta.to_degrees()),
+            });
+        }
     }
 }
 

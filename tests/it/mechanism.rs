@@ -208,6 +208,11 @@ fn contact_load_switches_every_single_step_within_0_2_to_0_45_s() {
             assert!((0.2..=0.45).contains(&r), "{} → {}: {r} s", w.from, w.to);
         }
     }
+    // Every switch leaves its lock and reaches the next (events for the recording).
+    let count = |kind: &str| out.events.iter().filter(|e| e.kind == kind).count();
+    assert_eq!(count("lock_lost"), 5, "{:?}", out.events);
+    assert!(count("lock_reached") >= 5);
+    assert_eq!(count("mode_command"), 5);
 }
 
 #[test]
