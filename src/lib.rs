@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # vvl — a simulator for a 3-step variable valve lift mechanism
 //!
 //! A camshaft drives an intermediate cam whose pivot is set by a sprag cam, turned by a
@@ -7,7 +8,10 @@
 //! * [`geometry`] — convex outlines, the support function, the self-lock check;
 //! * [`hydraulics`] — the lumped actuator model;
 //! * [`scene`] — input files → checked domain types, errors with key paths;
-//! * [`coupling`] — a run: the stand-alone actuator with the table load;
+//! * [`mechanism`] — cam lobes from lift tables, the analytic valve-train chain, the
+//!   rapier mechanism;
+//! * [`coupling`] — a run: the stand-alone actuator with the table load, or the
+//!   actuator coupled to the rapier mechanism with the contact load ([`coupling::run_scene`]);
 //! * [`record`] — JSON/CSV/Rerun outputs, atomic writes, golden comparison;
 //! * [`ffi`] — a C interface to the right-hand side, for independent reference solvers.
 //!
