@@ -60,6 +60,9 @@ pub struct Actuator {
     ws: Workspace,
     h: f64,
     spool_target: f64,
+    /// LU of `I − dt·J` for [`Actuator::sensitivity`], with the Jacobian generation and
+    /// `dt` it was made for.
+    sens_lu: Option<(u64, f64, nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>)>,
     /// Integrator statistics so far.
     pub stats: Stats,
 }
@@ -78,6 +81,7 @@ impl Actuator {
             ws,
             h: initial_step,
             spool_target: mode.spool(),
+            sens_lu: None,
             stats: Stats::default(),
         }
     }
@@ -100,8 +104,9 @@ impl Actuator {
 
     /// The drive torque's sensitivities `(∂T/∂θ, ∂T/∂θ')` at the end of a step of length
     /// `dt` (module docs), at the current state with the rotor at `theta`, `omega`. Uses
-    /// the integrator's last Jacobian when it is valid, else a difference one.
-    pub fn sensitivity(&self, t: f64, dt: f64, theta: f64, omega: f64) -> (f64, f64) {
+    /// the integrator's last Jacobian when it is valid (and keeps the LU of `I − dt·J`
+    /// while that Jacobian is kept), else a difference one.
+    pub fn sensitivity(&mut self, t: f64, dt: f64, theta: f64, omega: f64) -> (f64, f64) {
         let n = self.circuit.layout.end;
         let frozen = |theta: f64, omega: f64| FrozenRotor {
             circuit: &self.circuit,
@@ -112,17 +117,26 @@ impl Actuator {
         let base = frozen(theta, omega);
         let mut f0 = DVector::zeros(n);
         base.rhs(t, &self.y, &mut f0);
-        let own;
-        let j = match self.ws.jacobian() {
-            Some(j) => j,
-            None => {
-                let mut m = DMatrix::zeros(n, n);
-                difference_jacobian(&base, t, &self.y, &f0, &mut m);
-                own = m;
-                &own
-            }
+        // The LU of I − dt·J is reused while the integrator keeps its Jacobian.
+        let cached = match (self.ws.jacobian(), &self.sens_lu) {
+            (Some((_, g)), Some((cg, cdt, _))) => *cg == g && *cdt == dt,
+            _ => false,
         };
-        let lu = (DMatrix::identity(n, n) - j * dt).lu();
+        if !cached {
+            let (lu, generation) = match self.ws.jacobian() {
+                Some((j, g)) => ((DMatrix::identity(n, n) - j * dt).lu(), g),
+                None => {
+                    let mut m = DMatrix::zeros(n, n);
+                    difference_jacobian(&base, t, &self.y, &f0, &mut m);
+                    // No generation for a private Jacobian: recomputed next time.
+                    ((DMatrix::identity(n, n) - m * dt).lu(), u64::MAX)
+                }
+            };
+            self.sens_lu = Some((generation, dt, lu));
+        }
+        let Some((_, _, lu)) = &self.sens_lu else {
+            return (0.0, 0.0);
+        };
         let mut dy = vec![0.0; n];
         let t0 = self
             .circuit

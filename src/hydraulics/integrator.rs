@@ -251,13 +251,15 @@ impl Workspace {
             ks: (0..4).map(|_| DVector::zeros(n)).collect(),
             z: DVector::zeros(n),
             f: DVector::zeros(n),
+            generation: 0,
         }
     }
 
     /// The Jacobian of the last step if it is still valid (it may be a few steps old:
-    /// it is kept while Newton converges).
-    pub fn jacobian(&self) -> Option<&DMatrix<f64>> {
-        self.j_valid.then_some(&self.j)
+    /// it is kept while Newton converges), and its generation (incremented at each new
+    /// evaluation: a cache of anything derived from it is valid while it is unchanged).
+    pub fn jacobian(&self) -> Option<(&DMatrix<f64>, u64)> {
+        self.j_valid.then_some((&self.j, self.generation))
     }
 
     /// Forgets the Jacobian (call after the system changed discontinuously, e.g. a new
@@ -284,6 +286,7 @@ pub struct Workspace {
     ks: Vec<DVector<f64>>,
     z: DVector<f64>,
     f: DVector<f64>,
+    generation: u64,
 }
 
 impl Dirk {
@@ -316,6 +319,7 @@ impl Dirk {
         let hg = h * tab.gamma;
         if !w.j_valid {
             sys.jacobian(t, y, &mut w.j);
+            w.generation += 1;
             stats.jacobian_evals += 1;
             w.j_valid = true;
             w.j_fresh = true;

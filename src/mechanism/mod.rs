@@ -4,6 +4,7 @@
 
 pub mod cam_tappet;
 mod chain;
+pub mod fast_polygon;
 mod lobe;
 pub mod pose_lock;
 pub mod rig;

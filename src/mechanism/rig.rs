@@ -98,6 +98,23 @@ pub fn add_turning_cam_at(
     theta0: f64,
     omega: f64,
 ) -> Option<(RigidBodyHandle, ColliderHandle)> {
+    add_turning_shape_at(
+        world,
+        SharedShape::new(polygon(outline)?),
+        axis,
+        theta0,
+        omega,
+    )
+}
+
+/// [`add_turning_cam_at`] with any collider shape.
+pub fn add_turning_shape_at(
+    world: &mut PhysicsWorld,
+    shape: SharedShape,
+    axis: Vec2,
+    theta0: f64,
+    omega: f64,
+) -> Option<(RigidBodyHandle, ColliderHandle)> {
     let body = world.bodies.insert(
         RigidBodyBuilder::kinematic_velocity_based()
             .translation(Vector::new(axis.x, axis.y))
@@ -105,9 +122,8 @@ pub fn add_turning_cam_at(
             .angvel(omega)
             .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, 1.0)),
     );
-    let poly = polygon(outline)?;
     let collider = world.colliders.insert_with_parent(
-        ColliderBuilder::new(SharedShape::new(poly))
+        ColliderBuilder::new(shape)
             .mass_properties(NO_MASS)
             .friction(0.0),
         body,

@@ -23,17 +23,18 @@
 //! frictionless ones of `vvl check`).
 //!
 //! Springs are applied by hand at mid-step (`x + v·dt/2`, NOTES-rapier). The contact
-//! settings are [`RigSettings`]' named fields.
+//! settings are [`RigSettings`]' named fields. The three polygons are
+//! [`FastPolygon`]s: parry's own scans every vertex for each support query and AABB.
 
 use rapier2d_f64::na::Unit;
-use rapier2d_f64::parry::shape::ConvexPolygon;
 use rapier2d_f64::prelude::*;
 
 use super::chain::Chain;
+use super::fast_polygon::FastPolygon;
 use super::lobe::{LobeError, flat_follower_outline};
 use super::pose_lock::PoseLock;
 use super::rig::{
-    ContactForce, NO_MASS, RigSettings, add_turning_cam_at, contact_forces, penetration, polygon,
+    ContactForce, NO_MASS, RigSettings, add_turning_shape_at, contact_forces, penetration, polygon,
 };
 use crate::geometry::{Outline, SupportMap, Vec2, unit};
 use crate::hydraulics::RotorDynamics;
@@ -252,7 +253,7 @@ pub struct Mechanism {
     h: Handles,
     setup: MechanismSetup,
     map: SupportMap,
-    sprag_poly: ConvexPolygon,
+    sprag_poly: FastPolygon,
     s: Vec2,
     tappet_y0: f64,
     /// Lobe outline (camshaft frame, m).
@@ -292,9 +293,12 @@ impl Mechanism {
                 what: "camshaft lobe",
                 source,
             })?;
-        let (camshaft, lobe) = add_turning_cam_at(
+        let lobe_shape = SharedShape::new(FastPolygon::new(
+            polygon(&lobe_outline).ok_or(MechanismError::Polygon("camshaft lobe"))?,
+        ));
+        let (camshaft, lobe) = add_turning_shape_at(
             &mut world,
-            &lobe_outline,
+            lobe_shape,
             ch.cam_axis,
             setup.cam_angle0,
             setup.cam_speed,
@@ -314,7 +318,9 @@ impl Mechanism {
                     rotor.inertia_kg_m2,
                 )),
         );
-        let sprag_poly = polygon(sprag.vertices()).ok_or(MechanismError::Polygon("sprag cam"))?;
+        let sprag_poly = FastPolygon::new(
+            polygon(sprag.vertices()).ok_or(MechanismError::Polygon("sprag cam"))?,
+        );
         let sprag_col = world.colliders.insert_with_parent(
             ColliderBuilder::new(SharedShape::new(sprag_poly.clone()))
                 .mass_properties(NO_MASS)
@@ -409,9 +415,9 @@ impl Mechanism {
                 source,
             })?;
         let output = world.colliders.insert_with_parent(
-            ColliderBuilder::new(SharedShape::new(
+            ColliderBuilder::new(SharedShape::new(FastPolygon::new(
                 polygon(&output_outline).ok_or(MechanismError::Polygon("output contour"))?,
-            ))
+            )))
             .mass_properties(NO_MASS)
             .friction(0.0)
             .collision_groups(groups(1 << 2, 1 << 3)),
