@@ -9,8 +9,9 @@
 //! event's measured peak with it.
 //!
 //! The audit compares the three load-torque estimates over the valve-open rows on which
-//! the sprag cam is not locked, i.e. touches the retainer at one point of a flank: there
-//! the torque is determined by the contact geometry. On a flush lock facet the contact is
+//! the sprag cam is not locked and not about to be (within three patch tolerances of a
+//! lock facet lying flush), i.e. touches the retainer at one point of a flank: there the
+//! torque is determined by the contact geometry. On a flush lock facet the contact is
 //! statically indeterminate (two solver points at the facet ends share the force in
 //! whatever way the solver converged to; the end stop or the hydraulics take the rest),
 //! so neither the contact torque nor `F·x(θ)` is a measurement there. Relative RMS:
@@ -95,9 +96,15 @@ pub struct MechanismReport {
     pub levels_mm: [f64; 3],
 }
 
-/// Touching the retainer at one point of a flank (not on a lock facet).
-fn on_flank(f: &Frame) -> bool {
-    f.lock.as_ref().is_some_and(|l| !l.locked)
+/// Touching the retainer at one point of a flank: not locked, and not within three
+/// patch tolerances of lying flush on a lock facet (there the compliant contact already
+/// bears on both ends of the facet while the geometry still sees its corner: the
+/// sprag cam landing on a lock within a row).
+fn on_flank(f: &Frame, map: &SupportMap, mech: &MechanismSetup) -> bool {
+    let near_facet = map
+        .flush_edge(mech.shift - f.theta, 3.0 * mech.patch_tol)
+        .is_some_and(|(_, lo, hi)| hi - lo >= mech.min_width);
+    !near_facet && f.lock.as_ref().is_some_and(|l| !l.locked)
 }
 
 fn rms_rel(pairs: &[(f64, f64)]) -> Option<f64> {
@@ -169,12 +176,12 @@ pub fn mechanism_report(
             peak_sprag_torque_nm: torque,
             work_on_cam_mj: 1e3
                 * ev.iter()
-                    .filter(|r| on_flank(r.1))
+                    .filter(|r| on_flank(r.1, &map, mech))
                     .map(|r| r.1.load.work_on_cam)
                     .sum::<f64>(),
             work_on_retainer_mj: 1e3
                 * ev.iter()
-                    .filter(|r| on_flank(r.1))
+                    .filter(|r| on_flank(r.1, &map, mech))
                     .map(|r| r.1.load.work_on_retainer)
                     .sum::<f64>(),
         });
@@ -182,7 +189,7 @@ pub fn mechanism_report(
     let flank: Vec<&Frame> = rows
         .iter()
         .map(|r| r.1)
-        .filter(|f| f.valve_lift > VALVE_OPEN_M && on_flank(f))
+        .filter(|f| f.valve_lift > VALVE_OPEN_M && on_flank(f, &map, mech))
         .collect();
     let cg: Vec<(f64, f64)> = flank
         .iter()
