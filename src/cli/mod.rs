@@ -51,7 +51,7 @@ enum Command {
     Check(check::CheckArgs),
     /// Expand a profile (e.g. the facet form) into its validated outline, as JSON or CSV.
     Expand(expand::ExpandArgs),
-    /// Simulate a scene: the actuator switching on its schedule; summary, CSV, recording.
+    /// Simulate a scene with its load model (the rapier mechanism with the contact load, or the table load): summary, CSV, recording.
     Run(run::RunArgs),
 }
 

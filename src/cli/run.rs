@@ -162,9 +162,10 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
         )?;
         writeln!(
             o,
-            "  load audit over {} flank rows: contact vs F·x(θ) {}, power balance vs contact {} ({} rows)",
+            "  load audit over {} flank rows: contact vs F·x(θ) {}, power balance vs contact {} per valve event ({} row by row over {} rows)",
             m.load_audit.rows,
             pct(m.load_audit.contact_vs_geometric_rms_percent),
+            pct(m.load_audit.power_balance_events_rms_percent),
             pct(m.load_audit.power_vs_contact_rms_percent),
             m.load_audit.power_rows
         )?;
