@@ -116,20 +116,19 @@ fn rms_rel(pairs: &[(f64, f64)]) -> Option<f64> {
     (den > 0.0).then(|| 100.0 * (num / den).sqrt())
 }
 
-/// Builds the report from a contact run (None for a table run).
+/// Builds the report from a contact run (None for a table run); `levels`: the lift
+/// levels of the high, middle and low locks (m, [`crate::scene::Scene::lift_levels`]).
 pub fn mechanism_report(
     setup: &RunSetup,
     mech: &MechanismSetup,
     sprag: &Outline,
+    levels: [f64; 3],
     out: &RunOutput,
 ) -> Option<MechanismReport> {
     if out.frames.is_empty() {
         return None;
     }
     let map = SupportMap::new(sprag);
-    let levels = setup
-        .targets
-        .map(|th| mech.level_lift(map.query(mech.shift - th).h));
     let rows: Vec<(&super::Sample, &Frame)> = out.samples.iter().zip(&out.frames).collect();
     let mut events = Vec::new();
     let mut i = 0;

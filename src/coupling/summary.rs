@@ -163,11 +163,12 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
 /// last valve event of its window.
 pub fn summarise_scene(scene: &crate::scene::Scene, out: &RunOutput) -> Summary {
     let mut s = summarise(&scene.setup, out);
-    if let Some(m) = &scene.mechanism {
+    if let (Some(m), Some(levels)) = (&scene.mechanism, scene.lift_levels) {
         let report = super::mechanism_summary::mechanism_report(
             &scene.setup,
             m,
             &scene.profile.outline,
+            levels,
             out,
         );
         if let Some(r) = &report {

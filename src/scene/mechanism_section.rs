@@ -345,11 +345,13 @@ pub(super) fn build(raw: &RawMechanism, cx: &Context) -> Result<MechanismSetup> 
 }
 
 /// Checks that the follower face reaches the lobe over a whole revolution with the pivot
-/// at each of the retainer positions `h` (m) of the locks; the error names the camshaft
-/// axis key.
-pub(super) fn check_reach(file: &Path, m: &MechanismSetup, hs: &[f64]) -> Result<()> {
-    for &h in hs {
+/// at each of the retainer positions `h` (m) of the locks, and returns the lift levels
+/// (m, analytic peak lifts); the error names the camshaft axis key.
+pub(super) fn check_reach(file: &Path, m: &MechanismSetup, hs: [f64; 3]) -> Result<[f64; 3]> {
+    let mut levels = [0.0; 3];
+    for (k, &h) in hs.iter().enumerate() {
         let lift = m.level_lift(h);
+        levels[k] = lift;
         if !lift.is_finite() {
             let p = m.pivot_at(h);
             return Err(err(
@@ -364,5 +366,5 @@ pub(super) fn check_reach(file: &Path, m: &MechanismSetup, hs: &[f64]) -> Result
             ));
         }
     }
-    Ok(())
+    Ok(levels)
 }

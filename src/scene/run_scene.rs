@@ -240,6 +240,9 @@ pub struct Scene {
     /// The rapier mechanism (the scene's `mechanism` section; required by the contact
     /// load model, validated whenever present).
     pub mechanism: Option<MechanismSetup>,
+    /// The mechanism's lift levels at the high, middle and low locks (m): the analytic
+    /// peak lift of the lobe → lever → tappet chain with the pivot at each lock.
+    pub lift_levels: Option<[f64; 3]>,
 }
 
 /// Most output rows a scene may ask for.
@@ -371,15 +374,14 @@ pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
         )?),
         None => None,
     };
-    if let Some(m) = &mechanism {
-        let map = crate::geometry::SupportMap::new(&profile.outline);
-        let hs: Vec<f64> = setup
-            .targets
-            .iter()
-            .map(|&th| map.query(check.params.shift - th).h)
-            .collect();
-        mechanism_section::check_reach(path, m, &hs)?;
-    }
+    let lift_levels = match &mechanism {
+        Some(m) => {
+            let map = crate::geometry::SupportMap::new(&profile.outline);
+            let hs = setup.targets.map(|th| map.query(check.params.shift - th).h);
+            Some(mechanism_section::check_reach(path, m, hs)?)
+        }
+        None => None,
+    };
     if raw.load.model == LoadModel::Contact && mechanism.is_none() {
         return Err(v.err(
             "load.model",
@@ -395,6 +397,7 @@ pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
         assumptions: raw.assumptions,
         load_model: raw.load.model,
         mechanism,
+        lift_levels,
     })
 }
 
