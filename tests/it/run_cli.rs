@@ -253,19 +253,30 @@ fn a_runaway_stops_with_a_diagnosis_and_complete_outputs() {
         "{}",
         r.stderr
     );
+    let t = diverged_outputs(&json, &csv);
+    assert!(t > 0.1 && t < 3.6, "{t}");
+}
+
+/// A diverged run's outputs: the summary says so and gives the time, and the CSV's last
+/// row is at that time and complete. Returns the time (s).
+fn diverged_outputs(json: &std::path::Path, csv: &std::path::Path) -> f64 {
     let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
     assert_eq!(s["status"], "diverged");
     let t = s["diagnosis"]["t_s"].as_f64().unwrap();
-    assert!(t > 0.1 && t < 3.6, "{t}");
-    let text = std::fs::read_to_string(&csv).unwrap();
+    let text = std::fs::read_to_string(csv).unwrap();
     let last = text.lines().last().unwrap();
     let t_last: f64 = last.split(',').next().unwrap().parse().unwrap();
     assert!(
         (t_last - t).abs() < 1e-9,
         "the CSV runs up to the divergence: {t_last} vs {t}"
     );
-    assert!(last.ends_with("middle") || last.ends_with("high") || last.ends_with("low"));
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let cells: Vec<&str> = last.split(',').collect();
+    assert_eq!(cells.len(), header.len(), "the last row is complete");
+    let mode = cells[header.iter().position(|&h| h == "mode").unwrap()];
+    assert!(["middle", "high", "low"].contains(&mode), "{mode}");
+    t
 }
 
 #[test]
@@ -707,25 +718,8 @@ fn a_mechanism_runaway_stops_with_a_diagnosis_and_complete_outputs() {
         "{}",
         r.stderr
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(s["status"], "diverged");
-    let t = s["diagnosis"]["t_s"].as_f64().unwrap();
+    let t = diverged_outputs(&json, &csv);
     assert!(t > 0.0 && t < 0.06, "{t}");
-    let text = std::fs::read_to_string(&csv).unwrap();
-    let t_last: f64 = text
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert!(
-        (t_last - t).abs() < 1e-9,
-        "the CSV runs up to the divergence: {t_last} vs {t}"
-    );
     if let Some(py) = rerun_python() {
         rrd_verify(&py, &rrd);
     }
