@@ -24,7 +24,7 @@ use serde::Serialize;
 
 use super::VALVE_OPEN_M;
 use super::standalone::{RunOutput, RunSetup};
-use crate::geometry::{Outline, SupportMap};
+use crate::geometry::SupportMap;
 use crate::mechanism::{Frame, MechanismSetup, PAIRS};
 
 /// One valve-open event.
@@ -116,19 +116,19 @@ fn rms_rel(pairs: &[(f64, f64)]) -> Option<f64> {
     (den > 0.0).then(|| 100.0 * (num / den).sqrt())
 }
 
-/// Builds the report from a contact run (None for a table run); `levels`: the lift
-/// levels of the high, middle and low locks (m, [`crate::scene::Scene::lift_levels`]).
+/// Builds the report from a contact run (None for a table run); `map`: the sprag cam's
+/// support map (the profile check's), `levels`: the lift levels of the high, middle and
+/// low locks (m, [`crate::scene::Scene::lift_levels`]).
 pub fn mechanism_report(
     setup: &RunSetup,
     mech: &MechanismSetup,
-    sprag: &Outline,
+    map: &SupportMap,
     levels: [f64; 3],
     out: &RunOutput,
 ) -> Option<MechanismReport> {
     if out.frames.is_empty() {
         return None;
     }
-    let map = SupportMap::new(sprag);
     let rows: Vec<(&super::Sample, &Frame)> = out.samples.iter().zip(&out.frames).collect();
     let mut events = Vec::new();
     let mut i = 0;
@@ -175,12 +175,12 @@ pub fn mechanism_report(
             peak_sprag_torque_nm: torque,
             work_on_cam_mj: 1e3
                 * ev.iter()
-                    .filter(|r| on_flank(r.1, &map, mech))
+                    .filter(|r| on_flank(r.1, map, mech))
                     .map(|r| r.1.load.work_on_cam)
                     .sum::<f64>(),
             work_on_retainer_mj: 1e3
                 * ev.iter()
-                    .filter(|r| on_flank(r.1, &map, mech))
+                    .filter(|r| on_flank(r.1, map, mech))
                     .map(|r| r.1.load.work_on_retainer)
                     .sum::<f64>(),
         });
@@ -188,7 +188,7 @@ pub fn mechanism_report(
     let flank: Vec<&Frame> = rows
         .iter()
         .map(|r| r.1)
-        .filter(|f| f.valve_lift > VALVE_OPEN_M && on_flank(f, &map, mech))
+        .filter(|f| f.valve_lift > VALVE_OPEN_M && on_flank(f, map, mech))
         .collect();
     let cg: Vec<(f64, f64)> = flank
         .iter()

@@ -167,7 +167,7 @@ pub fn summarise_scene(scene: &crate::scene::Scene, out: &RunOutput) -> Summary 
         let report = super::mechanism_summary::mechanism_report(
             &scene.setup,
             m,
-            &scene.profile.outline,
+            &scene.check.map,
             levels,
             out,
         );

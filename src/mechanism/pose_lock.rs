@@ -32,38 +32,12 @@ pub struct PoseLock {
     pub depth: f64,
 }
 
-/// Computes the lock state of the cam `outline` (cam frame) at `cam_pose`, against a
-/// face through `face_point` with outward normal `face_normal` (unit, pointing away from
-/// the retainer, i.e. towards the cam), about the axis `axis`. Returns None when parry
-/// finds no contact within `prediction` (m).
+/// Computes the lock state of the cam polygon `poly` (cam frame; the rapier collider's
+/// shape) at `cam_pose`, against a face through `face_point` with outward normal
+/// `face_normal` (unit, pointing away from the retainer, i.e. towards the cam), about the
+/// axis `axis`. Returns None when parry finds no contact within `prediction` (m).
 #[allow(clippy::too_many_arguments)]
 pub fn pose_lock(
-    outline: &[Vec2],
-    cam_pose: &Pose,
-    face_point: Vec2,
-    face_normal: Vec2,
-    axis: Vec2,
-    prediction: f64,
-    patch_tol: f64,
-    min_width: f64,
-) -> Option<PoseLock> {
-    let pts: Vec<Vector> = outline.iter().map(|p| Vector::new(p.x, p.y)).collect();
-    let poly = ConvexPolygon::from_convex_polyline_unmodified(pts)?;
-    pose_lock_polygon(
-        &poly,
-        cam_pose,
-        face_point,
-        face_normal,
-        axis,
-        prediction,
-        patch_tol,
-        min_width,
-    )
-}
-
-/// [`pose_lock`] on an already built polygon (the rapier collider's shape).
-#[allow(clippy::too_many_arguments)]
-pub fn pose_lock_polygon(
     poly: &ConvexPolygon,
     cam_pose: &Pose,
     face_point: Vec2,

@@ -123,10 +123,9 @@ impl SpragRetainerRig {
     pub fn lock_state(&self, patch_tol: f64, min_width: f64) -> Option<PoseLock> {
         let cam = &self.world.colliders[self.cam];
         let shape = cam.shape().as_convex_polygon()?;
-        let outline: Vec<Vec2> = shape.points().iter().map(|p| Vec2::new(p.x, p.y)).collect();
         let h = self.retainer_h();
         pose_lock(
-            &outline,
+            shape,
             cam.position(),
             self.shift * h,
             -self.shift,
