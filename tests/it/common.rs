@@ -106,3 +106,20 @@ pub fn rrd_read(py: &Path, rrd: &Path, values: &[&str]) -> serde_json::Value {
     );
     serde_json::from_slice(&out.stdout).expect("rrd_read.py JSON")
 }
+
+/// The values of the scalar series `path` in an [`rrd_read`] dump, one per row.
+pub fn scalar_series(dump: &serde_json::Value, path: &str) -> Vec<f64> {
+    let cols = dump["values"][path]["columns"]
+        .as_object()
+        .unwrap_or_else(|| panic!("no values read for {path}"));
+    let name = cols
+        .keys()
+        .find(|k| k.contains("scalars") || k.contains("Scalar"))
+        .unwrap_or_else(|| panic!("{path} has no scalar column"));
+    cols[name]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c[0].as_f64().unwrap())
+        .collect()
+}

@@ -3,7 +3,9 @@
 
 use std::process::Command;
 
-use crate::common::{Run, repo, rerun_python, rrd_read, rrd_verify, tempdir, vvl, write};
+use crate::common::{
+    Run, repo, rerun_python, rrd_read, rrd_verify, scalar_series, tempdir, vvl, write,
+};
 
 const SCENE: &str = "scenes/reference.json";
 
@@ -353,20 +355,7 @@ fn run_recording_reads_back_and_matches_the_csv() {
         lift.len(),
         "one row per output step"
     );
-    let vals = &dump["values"]["plots/valve_lift_mm"]["columns"];
-    let col_name = vals
-        .as_object()
-        .unwrap()
-        .keys()
-        .find(|k| k.contains("scalars") || k.contains("Scalar"))
-        .cloned()
-        .unwrap();
-    let got: Vec<f64> = vals[&col_name]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c[0].as_f64().unwrap())
-        .collect();
+    let got = scalar_series(&dump, "plots/valve_lift_mm");
     assert_eq!(got.len(), lift.len());
     for (g, l) in got.iter().zip(&lift) {
         assert!((g - l).abs() < 1e-9 * l.abs().max(1.0), "{g} vs {l}");
@@ -528,6 +517,15 @@ fn mechanism_recording_has_every_body_and_contact_pair() {
         ents["plots/valve_lift_mm"]["rows"].as_u64().unwrap() as usize,
         lift.len()
     );
+    let got = scalar_series(&dump, "plots/valve_lift_mm");
+    assert_eq!(got.len(), lift.len());
+    for (g, l) in got.iter().zip(&lift) {
+        assert!(
+            (g - l).abs() < 1e-9 * l.abs().max(1.0),
+            "lift {g} vs CSV {l}"
+        );
+    }
+    assert!(lift.iter().any(|&l| l > 1.0), "the valve opens in 50 ms");
     let mut pushed = 0;
     for p in pairs {
         let logged = column(&format!("force_{p}_n"));
