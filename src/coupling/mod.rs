@@ -19,8 +19,8 @@ pub use mechanism_summary::{
 };
 pub use run::{
     CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, Event, EventDetector, EventKind,
-    LoadModel, PhaseSeconds, RunOutput, RunSetup, Sample, VALVE_OPEN_M, diagnose_integrator,
-    limits,
+    LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD, Sample, VALVE_OPEN_M,
+    diagnose_integrator, limits,
 };
 pub use standalone::{COMMAND_SNAP_RELATIVE, OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA, run};
 pub use summary::{

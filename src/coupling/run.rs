@@ -378,9 +378,47 @@ pub struct RunOutput {
     pub phase_seconds: Option<PhaseSeconds>,
 }
 
-/// The first physical limit a row breaks: a non-finite or runaway chamber pressure
-/// (above `sim.max_pressure_mpa`), a non-finite swing.
+/// The first physical limit or law a row breaks: a chamber's absolute pressure more than
+/// one cavitation band below the vapour pressure, the swing more than
+/// [`SWING_STOP_ALLOWANCE_RAD`] past an end stop, a non-finite or runaway chamber
+/// pressure (above `sim.max_pressure_mpa`), a non-finite swing.
 pub fn limits(setup: &RunSetup, s: &Sample) -> Option<Divergence> {
+    // The physical laws a result must obey: the cavitation model holds a draining chamber
+    // at the vapour pressure (smoothed over one cavitation band), so an absolute pressure
+    // further below it means the solution is wrong, not that the oil is under tension.
+    let fluid = &setup.circuit.fluid;
+    let p_vapour = fluid.vapour_pressure_pa - fluid.p_atm_pa;
+    let floor = p_vapour - setup.circuit.cavitation_band_pa;
+    for (c, &p) in s.chambers.iter() {
+        if p < floor {
+            return Some(Divergence {
+                t_s: s.t,
+                quantity: "pressure".into(),
+                location: format!("chamber {c}"),
+                detail: format!(
+                    "{:.1} kPa absolute, below the vapour pressure {:.1} kPa by more than the cavitation band {:.1} kPa: the law that a chamber cannot fall below its vapour pressure is broken",
+                    (p + fluid.p_atm_pa) * 1e-3,
+                    fluid.vapour_pressure_pa * 1e-3,
+                    setup.circuit.cavitation_band_pa * 1e-3
+                ),
+            });
+        }
+    }
+    let (lo, hi) = setup.rotor.swing;
+    if s.theta < lo - SWING_STOP_ALLOWANCE_RAD || s.theta > hi + SWING_STOP_ALLOWANCE_RAD {
+        return Some(Divergence {
+            t_s: s.t,
+            quantity: "swing angle".into(),
+            location: "rotor".into(),
+            detail: format!(
+                "{:.3}° is more than {}° outside the end stops {:.1}°…{:.1}°: the stops cannot give that much",
+                s.theta.to_degrees(),
+                SWING_STOP_ALLOWANCE_RAD.to_degrees(),
+                lo.to_degrees(),
+                hi.to_degrees()
+            ),
+        });
+    }
     for (c, &p) in s.chambers.iter() {
         if !p.is_finite() || p > setup.max_pressure_pa {
             return Some(Divergence {
@@ -405,6 +443,12 @@ pub fn limits(setup: &RunSetup, s: &Sample) -> Option<Divergence> {
     }
     None
 }
+
+/// How far the swing may pass an end stop (rad): the stops' compliance under any torque
+/// the actuator and the load can produce here is a few hundredths of a degree (1.5 N·m
+/// presses 0.04° into the reference's stops), so a degree past a stop means the stop —
+/// or the solution — has failed.
+pub const SWING_STOP_ALLOWANCE_RAD: f64 = std::f64::consts::PI / 180.0;
 
 /// The diagnosis of an integrator failure, `name` giving the quantity and location of a
 /// state component.

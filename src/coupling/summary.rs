@@ -22,10 +22,15 @@ pub struct SwitchReport {
     pub to: &'static str,
     /// Command time (s).
     pub t_command_s: f64,
-    /// Response time (s) or null.
+    /// Response time (s): from the command to the first output row inside the response
+    /// band after the last one outside it, so at least one output step; null when not
+    /// reached, or when the swing was inside the band already at the command.
     pub response_s: Option<f64>,
     /// Whether the target was reached and held.
     pub reached: bool,
+    /// Whether the swing was inside the target's response band already when commanded
+    /// (nothing had to move: reached, with no response time).
+    pub at_target_when_commanded: bool,
     /// Target angle (deg).
     pub target_deg: f64,
     /// Swing angle at the end of the switch's window (deg).
@@ -219,11 +224,15 @@ fn switch(
 ) -> SwitchReport {
     let target = setup.target(to);
     let band = setup.response_band;
-    let window: Vec<&Sample> = s.iter().filter(|x| x.t >= t0 && x.t <= end).collect();
+    // The window starts at the last row at or before the command: the swing as it was
+    // when commanded, whatever the output step.
+    let first = s.iter().rposition(|x| x.t <= t0).unwrap_or(0);
+    let window: Vec<&Sample> = s[first..].iter().filter(|x| x.t <= end).collect();
     let theta0 = window.first().map_or(target, |x| x.theta);
     let last_out = window.iter().rposition(|x| (x.theta - target).abs() > band);
+    let at_target = !window.is_empty() && last_out.is_none();
     let (response, reached) = match last_out {
-        None => (Some(0.0), !window.is_empty()),
+        None => (None, at_target),
         Some(i) if i + 1 < window.len() => (Some(window[i + 1].t - t0), true),
         Some(_) => (None, false),
     };
@@ -248,6 +257,7 @@ fn switch(
         t_command_s: t0,
         response_s: response,
         reached,
+        at_target_when_commanded: at_target,
         target_deg: target.to_degrees(),
         final_deg: last.map_or(f64::NAN, |x| x.theta.to_degrees()),
         lift_held_mm: last_event_peak(&window).map(|l| l * 1e3),

@@ -707,3 +707,64 @@ fn drive_torque_sensitivity_matches_probe_advances() {
     eprintln!("RMS relative difference: k {ek:.3}, c {ec:.3}");
     assert!(ek < 0.5 && ec < 0.25, "k {ek}, c {ec}");
 }
+
+#[test]
+fn a_row_that_breaks_a_physical_law_stops_the_run_naming_the_law() {
+    // The laws every output row is checked against: no chamber more than one
+    // cavitation band below the vapour pressure, no swing a degree past an end stop.
+    let (sc, out, _) = simulate(&["sim.t_end_s=0.05"]);
+    let row = out.samples.last().unwrap().clone();
+    assert!(
+        vvl::coupling::limits(&sc.setup, &row).is_none(),
+        "the reference row is lawful"
+    );
+    let fluid = &sc.setup.circuit.fluid;
+    let vapour_g = fluid.vapour_pressure_pa - fluid.p_atm_pa;
+    let band = sc.setup.circuit.cavitation_band_pa;
+    let mut under = row.clone();
+    under.chambers[Chamber::B2] = vapour_g - 0.9 * band;
+    assert!(
+        vvl::coupling::limits(&sc.setup, &under).is_none(),
+        "inside the band"
+    );
+    under.chambers[Chamber::B2] = vapour_g - 1.1 * band;
+    let d = vvl::coupling::limits(&sc.setup, &under).expect("below the vapour pressure");
+    assert_eq!(d.location, "chamber b2", "{d:?}");
+    assert!(d.detail.contains("vapour pressure"), "{d:?}");
+    let mut past = row.clone();
+    past.theta = sc.setup.rotor.swing.1 + 1.01 * vvl::coupling::SWING_STOP_ALLOWANCE_RAD;
+    let d = vvl::coupling::limits(&sc.setup, &past).expect("past the stop");
+    assert!(
+        d.quantity == "swing angle" && d.detail.contains("end stops"),
+        "{d:?}"
+    );
+    // In a run: end stops far too soft to hold the rotor (1 N·m/rad) — a stop, not a
+    // "completed" run with the swing beyond 105°.
+    let (_, out, s) = simulate(&[
+        "hydraulics.rotor.stop_stiffness_nm_per_rad=1",
+        "sim.t_end_s=0.5",
+    ]);
+    assert_eq!(s.status, "diverged");
+    let d = out.divergence.unwrap();
+    assert!(d.detail.contains("end stops"), "{d:?}");
+}
+
+#[test]
+fn a_command_to_where_the_swing_already_is_has_no_response_time() {
+    // The initial mode commanded again: reached, nothing had to move, no response time
+    // (never a response of 0 s or less than one output step).
+    let (sc, _, s) = simulate(&[
+        "control.initial_mode=\"middle\"",
+        "control.schedule=[{\"t_s\":0.01,\"mode\":\"middle\"},{\"t_s\":0.02,\"mode\":\"low\"}]",
+        "sim.t_end_s=0.6",
+    ]);
+    let w = &s.switches[0];
+    assert!(
+        w.reached && w.at_target_when_commanded && w.response_s.is_none(),
+        "{w:?}"
+    );
+    let w = &s.switches[1];
+    assert!(!w.at_target_when_commanded);
+    let r = w.response_s.expect("middle → low arrives");
+    assert!(r >= sc.setup.output_step, "{r}");
+}
