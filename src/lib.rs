@@ -28,6 +28,7 @@ pub mod calibrate;
 pub mod coupling;
 pub mod error;
 pub mod ffi;
+pub mod fuzzing;
 pub mod geometry;
 pub mod hydraulics;
 pub mod mechanism;

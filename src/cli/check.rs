@@ -155,10 +155,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
             write_atomic(golden_path, json.as_bytes())?;
             eprintln!("blessed {}", golden_path.display());
         } else {
-            let text = std::fs::read_to_string(golden_path).map_err(|cause| vvl::Error::Read {
-                path: golden_path.clone(),
-                cause,
-            })?;
+            let text = vvl::scene::json::read_input(golden_path)?;
             let expected: serde_json::Value = vvl::scene::json::parse(golden_path, &text)?;
             let actual: serde_json::Value =
                 serde_json::from_str(&json).context("re-reading the report")?;

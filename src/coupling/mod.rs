@@ -22,7 +22,10 @@ pub use run::{
     LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD, Sample, VALVE_OPEN_M,
     diagnose_integrator, limits,
 };
-pub use standalone::{COMMAND_SNAP_RELATIVE, OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA, run};
+pub use standalone::{
+    COMMAND_SNAP_ABSOLUTE_S, COMMAND_SNAP_RELATIVE, OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA,
+    run, snap_command,
+};
 pub use summary::{
     IntegratorReport, ProfileVerdict, Summary, SwitchReport, summarise, summarise_mechanism,
 };

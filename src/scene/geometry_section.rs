@@ -64,14 +64,23 @@ pub(super) fn geometry(v: &Validator, g: &RawGeometry) -> Result<Geometry> {
     if hi <= lo {
         return Err(v.err(
             "geometry.swing_deg",
-            format!("the end stops [{lo}, {hi}] must increase"),
+            format!(
+                "the end stops [{}, {}] must increase",
+                super::json::short_number(lo),
+                super::json::short_number(hi)
+            ),
         ));
     }
     let mid = g.middle_deg;
     if !(mid > lo && mid < hi) {
         return Err(v.err(
             "geometry.middle_deg",
-            format!("{mid} must lie strictly between the end stops {lo} and {hi}"),
+            format!(
+                "{} must lie strictly between the end stops {} and {}",
+                super::json::short_number(mid),
+                super::json::short_number(lo),
+                super::json::short_number(hi)
+            ),
         ));
     }
     Ok(Geometry {

@@ -65,10 +65,7 @@ pub struct IntermediateCam {
 
 /// Loads an intermediate cam profile.
 pub fn load_intermediate(path: &Path) -> Result<IntermediateCam> {
-    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
-        path: path.to_path_buf(),
-        cause,
-    })?;
+    let text = super::json::read_input(path)?;
     let raw: RawIntermediate = super::json::parse(path, &text)?;
     if raw.name.trim().is_empty() {
         return Err(Error::input(path, "name", "must not be empty"));
@@ -93,7 +90,10 @@ pub fn load_intermediate(path: &Path) -> Result<IntermediateCam> {
         return Err(Error::input(
             path,
             "output_contour.base_radius_mm",
-            format!("{} must be > 0 and at most 1000 mm", o.base_radius_mm),
+            format!(
+                "{} must be > 0 and at most 1000 mm",
+                super::json::short_number(o.base_radius_mm)
+            ),
         ));
     }
     let base = path.parent().unwrap_or(Path::new("."));

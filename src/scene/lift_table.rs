@@ -30,17 +30,20 @@ struct RawTable {
 /// Loads a lift table; `angle` is the CSV header's angle column (`cam_deg` or
 /// `lever_deg`).
 pub fn load_lift_table(path: &Path, angle: &str) -> Result<LiftTable> {
-    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
-        path: path.to_path_buf(),
-        cause,
-    })?;
+    let text = super::json::read_input(path)?;
+    parse_lift_table(path, &text, angle)
+}
+
+/// Parses the text of a lift table file (`path` decides the format by its extension and
+/// names the file in messages).
+pub fn parse_lift_table(path: &Path, text: &str, angle: &str) -> Result<LiftTable> {
     let (name, rows, location): (String, Vec<[f64; 2]>, Vec<String>) = if path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
     {
         let rows = parse_two_columns(
             path,
-            &text,
+            text,
             [angle, "lift_mm"],
             "angles in degrees, lifts in millimetres",
         )?;
@@ -51,7 +54,7 @@ pub fn load_lift_table(path: &Path, angle: &str) -> Result<LiftTable> {
         let loc = rows.iter().map(|r| format!("line {}", r.1)).collect();
         (name, rows.into_iter().map(|r| r.0).collect(), loc)
     } else {
-        let raw: RawTable = super::json::parse(path, &text)?;
+        let raw: RawTable = super::json::parse(path, text)?;
         if raw.name.trim().is_empty() {
             return Err(Error::input(path, "name", "must not be empty"));
         }
@@ -73,7 +76,7 @@ pub fn load_lift_table(path: &Path, angle: &str) -> Result<LiftTable> {
             return Err(Error::input(
                 path,
                 &location[i],
-                format!("lift {} mm is negative", r[1]),
+                format!("lift {} mm is negative", super::json::short_number(r[1])),
             ));
         }
         if i > 0 && !(r[0] > rows[i - 1][0]) {

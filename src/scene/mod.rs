@@ -19,11 +19,11 @@ mod sim_section;
 mod validate;
 
 pub use intermediate::{IntermediateCam, load_intermediate};
-pub use lift_table::load_lift_table;
+pub use lift_table::{load_lift_table, parse_lift_table};
 pub use overrides::apply_set;
 pub use profile::{
-    MAX_VERTICES, Profile, ProfileForm, load_profile, parse_csv, parse_profile_json,
+    MAX_VERTICES, Profile, ProfileForm, load_profile, parse_csv, parse_profile, parse_profile_json,
     parse_two_columns,
 };
-pub use scene_file::{Scene, load_scene};
+pub use scene_file::{Scene, load_scene, scene_from_text};
 pub use sim_section::MAX_OUTPUT_ROWS;

@@ -70,10 +70,13 @@ struct RawFacet {
 
 /// Loads a profile file (`.csv` as CSV, anything else as JSON).
 pub fn load_profile(path: &Path) -> Result<Profile> {
-    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
-        path: path.to_path_buf(),
-        cause,
-    })?;
+    let text = super::json::read_input(path)?;
+    parse_profile(path, &text)
+}
+
+/// Parses the text of a profile file (`.csv` as CSV, anything else as JSON; `path`
+/// names the file in messages).
+pub fn parse_profile(path: &Path, text: &str) -> Result<Profile> {
     if path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
@@ -82,7 +85,7 @@ pub fn load_profile(path: &Path) -> Result<Profile> {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let rows = parse_csv(path, &text)?;
+        let rows = parse_csv(path, text)?;
         let points: Vec<Vec2> = rows.iter().map(|r| r.0).collect();
         let outline = Outline::new(&points, true).map_err(|e| {
             outline_error(path, e, |i| {
@@ -97,7 +100,7 @@ pub fn load_profile(path: &Path) -> Result<Profile> {
             form: ProfileForm::Outline,
         });
     }
-    parse_profile_json(path, &text)
+    parse_profile_json(path, text)
 }
 
 /// Parses the JSON text of a profile (`file` is used in messages).

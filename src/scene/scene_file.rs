@@ -32,7 +32,7 @@ use super::profile::{Profile, load_profile};
 use super::sim_section::{self, RawSim};
 use super::validate::Validator;
 use crate::coupling::{Crank, LoadModel, RunSetup, TableLoad};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geometry::{CheckParams, CheckResult, check};
 use crate::mechanism::MechanismSetup;
 
@@ -88,11 +88,14 @@ pub struct Scene {
 
 /// Loads the scene at `path` with `--set` overrides.
 pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).map_err(|cause| Error::Read {
-        path: path.to_path_buf(),
-        cause,
-    })?;
-    let mut value: Value = super::json::parse(path, &text)?;
+    let text = super::json::read_input(path)?;
+    scene_from_text(path, &text, sets)
+}
+
+/// Builds the scene from the text of the scene file at `path` (the files it names are
+/// read relative to `path`'s directory) with `--set` overrides.
+pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene> {
+    let mut value: Value = super::json::parse_value(path, text)?;
     for s in sets {
         apply_set(path, &mut value, s)?;
     }

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use super::json::short_number;
 use crate::error::{Error, Result};
 
 /// Checks values of one section of a scene file.
@@ -43,7 +44,12 @@ impl<'a> Validator<'a> {
         if !x.is_finite() || x < lo || x > hi {
             return Err(self.err(
                 key,
-                format!("{x} is outside the allowed range [{lo}, {hi}]"),
+                format!(
+                    "{} is outside the allowed range [{}, {}]",
+                    short_number(x),
+                    short_number(lo),
+                    short_number(hi)
+                ),
             ));
         }
         Ok(x)
@@ -52,7 +58,14 @@ impl<'a> Validator<'a> {
     /// `0 < x ≤ hi`, finite.
     pub fn positive(&self, key: &str, x: f64, hi: f64) -> Result<f64> {
         if !x.is_finite() || x <= 0.0 || x > hi {
-            return Err(self.err(key, format!("{x} must be > 0 and at most {hi}")));
+            return Err(self.err(
+                key,
+                format!(
+                    "{} must be > 0 and at most {}",
+                    short_number(x),
+                    short_number(hi)
+                ),
+            ));
         }
         Ok(x)
     }

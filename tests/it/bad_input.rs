@@ -218,3 +218,71 @@ fn impossible_parameters() {
     let r = vvl(["check", p, "--swing-deg", "abc"]);
     assert_eq!(r.code, 2);
 }
+
+#[test]
+fn lenient_json_is_refused_in_the_files_vocabulary() {
+    // A duplicate key is named at its own path (serde_json would keep the last one).
+    rejects(
+        "duplicate.json",
+        &format!(r#"{{"name": "x", "outline_mm": {SQUARE}, "name": "y"}}"#),
+        &["name: appears twice", "keys must be unique"],
+    );
+    // A struct written as an array of its fields (serde's sequence form) is refused,
+    // with no Rust type name in the message.
+    rejects(
+        "array_struct.json",
+        r#"{"name": "x", "facets": [[0, 5, -1, 1]]}"#,
+        &[
+            "facets[0]: expected an object with the keys `normal_deg`",
+            "found an array",
+        ],
+    );
+    // NaN and Infinity are named as such.
+    rejects(
+        "nan.json",
+        r#"{"name": "x", "outline_mm": [[NaN, 1], [2, 3], [4, 5]]}"#,
+        &["`NaN` is not a JSON number"],
+    );
+    rejects(
+        "inf.json",
+        r#"{"name": "x", "outline_mm": [[-Infinity, 1], [2, 3], [4, 5]]}"#,
+        &["`-Infinity` is not a JSON number"],
+    );
+    // A byte-order mark is named, not "expected value".
+    rejects(
+        "bom.json",
+        &format!("\u{feff}{{\"name\": \"x\", \"outline_mm\": {SQUARE}}}"),
+        &["byte-order mark"],
+    );
+}
+
+#[test]
+fn messages_have_no_rust_type_names_and_short_numbers() {
+    let scene = crate::common::repo().join("scenes/reference.json");
+    for (set, needle) in [
+        ("sim=[1, 2]", "sim: expected an object with the keys"),
+        ("sim.t_end_s=1e308", "1e308 must be > 0 and at most 1e6"),
+        ("sim.t_end_s=\"x\"", "expected a number"),
+        (
+            "mechanism.polygons.lobe_vertices=-3",
+            "expected a whole number",
+        ),
+    ] {
+        let r = vvl([
+            "run".as_ref(),
+            scene.as_os_str(),
+            "--set".as_ref(),
+            set.as_ref(),
+        ]);
+        assert_eq!(r.code, 2, "{set}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(needle),
+            "{set}: `{needle}` not in {}",
+            r.stderr
+        );
+        for rust in ["f64", "usize", "struct Raw", "sequence", "u32"] {
+            assert!(!r.stderr.contains(rust), "{set}: `{rust}` in {}", r.stderr);
+        }
+        assert!(r.stderr.len() < 400, "{set}: long message {}", r.stderr);
+    }
+}

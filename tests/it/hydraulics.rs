@@ -768,3 +768,76 @@ fn a_command_to_where_the_swing_already_is_has_no_response_time() {
     let r = w.response_s.expect("middle → low arrives");
     assert!(r >= sc.setup.output_step, "{r}");
 }
+
+mod schedule_times {
+    use proptest::prelude::*;
+    use std::sync::OnceLock;
+    use vvl::coupling::{Command, run, snap_command};
+    use vvl::hydraulics::Mode;
+    use vvl::scene::Scene;
+
+    fn base() -> &'static Scene {
+        static SCENE: OnceLock<Scene> = OnceLock::new();
+        SCENE.get_or_init(|| super::scene(&["sim.t_end_s=0.4", "sim.output_step_s=0.001"]))
+    }
+
+    /// A time `ulps` units in the last place from the output-grid point nearest `k` ms
+    /// (or anywhere).
+    fn time(k: u32, ulps: i32, free: f64, near: bool, dt: f64) -> f64 {
+        if near {
+            let mut t = (k as f64 * 1e-3 / dt).round() * dt;
+            for _ in 0..ulps.unsigned_abs() {
+                t = if ulps > 0 { t.next_up() } else { t.next_down() };
+            }
+            t.max(0.0)
+        } else {
+            free
+        }
+    }
+
+    #[test]
+    fn snapping_moves_only_rounding_errors_onto_the_grid() {
+        let dt = 1e-3;
+        assert_eq!(snap_command(1.2f64.next_up(), dt, 10.0), 1200.0 * dt);
+        assert_eq!(snap_command(1.2f64.next_down(), dt, 10.0), 1200.0 * dt);
+        assert_eq!(snap_command(0.1 + 0.2, dt, 10.0), 300.0 * dt);
+        assert_eq!(snap_command(1.2005, dt, 10.0), 1.2005);
+        assert_eq!(snap_command(1.2 + 1e-8, dt, 10.0), 1.2 + 1e-8);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// Random schedules — times anywhere, and a few ulps either side of output-grid
+        /// points — never make the integrator fail, and every command acts.
+        #[test]
+        fn random_schedules_never_fail_the_integrator(
+            cmds in prop::collection::vec(
+                (0u32..400, -4i32..=4, 0.0..0.4f64, any::<bool>(), 0usize..3),
+                1..6,
+            ),
+            step in 0usize..3,
+        ) {
+            let sc = base();
+            let mut setup = sc.setup.clone();
+            // Output steps down to 2e-5 s, where one ulp of a time is a larger part of
+            // the step.
+            let dt = [1e-3, 1e-4, 2e-5][step];
+            setup.output_step = dt;
+            let mut schedule: Vec<Command> = cmds
+                .iter()
+                .map(|&(k, u, f, near, m)| Command {
+                    t_s: time(k, u, f, near, dt),
+                    mode: [Mode::Low, Mode::Middle, Mode::High][m],
+                })
+                .collect();
+            schedule.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+            setup.schedule = schedule;
+            let out = run(&setup, sc.table.as_ref().unwrap(), &mut |_| {});
+            prop_assert!(out.divergence.is_none(), "{:?} with {:?}", out.divergence, setup.schedule);
+            let commands = out.events.iter().filter(|e| e.kind.name() == "mode_command").count();
+            prop_assert_eq!(commands, setup.schedule.len());
+            prop_assert!((out.samples.last().unwrap().t - setup.t_end).abs() < 1e-12);
+        }
+    }
+}

@@ -4,6 +4,7 @@ mod bad_input;
 mod cli;
 mod closed_forms;
 mod common;
+mod fuzz_corpus;
 mod golden;
 mod hydraulics;
 mod invariances;

@@ -1,0 +1,97 @@
+//! The entry points of the fuzz targets (`fuzz/`, run by `tools/fuzz.sh`) and of the
+//! corpus-replay test: each takes arbitrary bytes, feeds them to one parser or geometry
+//! entry point and returns whether the input was accepted. None of them may panic,
+//! whatever the bytes; a rejected input must come back as an error naming the file.
+
+use std::path::Path;
+
+use crate::geometry::{CheckParams, Outline, check};
+use crate::scene::{parse_csv, parse_lift_table, parse_profile, scene_from_text};
+
+/// Bytes as the text of a file: the same decoding as [`crate::scene::json::read_input`]
+/// (UTF-8, no byte-order mark).
+fn text(bytes: &[u8]) -> Option<&str> {
+    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        return None;
+    }
+    std::str::from_utf8(bytes).ok()
+}
+
+/// Named errors only: every error message names the file it is about.
+fn named(file: &Path, r: crate::Result<()>) -> bool {
+    match r {
+        Ok(()) => true,
+        Err(e) => {
+            let m = e.to_string();
+            assert!(
+                m.contains(&*file.to_string_lossy()) || matches!(e, crate::Error::Param(_)),
+                "an error that does not name its file: {m}"
+            );
+            false
+        }
+    }
+}
+
+/// A scene file's text, built (parsed, validated, the mechanism set up) as if it were
+/// `scenes/fuzz.json` in `repo` (so that its relative profile paths resolve); the run
+/// itself is not started.
+pub fn scene(repo: &Path, bytes: &[u8]) -> bool {
+    let Some(t) = text(bytes) else { return false };
+    let file = repo.join("scenes/fuzz.json");
+    named(&file, scene_from_text(&file, t, &[]).map(|_| ()))
+}
+
+/// A sprag profile's JSON text, parsed and checked with the default check parameters.
+pub fn profile(bytes: &[u8]) -> bool {
+    let Some(t) = text(bytes) else { return false };
+    let file = Path::new("fuzz.json");
+    named(
+        file,
+        parse_profile(file, t).map(|p| {
+            let _ = check(&p.name, &p.outline, &CheckParams::default());
+        }),
+    )
+}
+
+/// A lift table's text, as CSV (first byte even) or JSON (odd), interpolated at a few
+/// angles.
+pub fn lift_table(bytes: &[u8]) -> bool {
+    let Some((&first, rest)) = bytes.split_first() else {
+        return false;
+    };
+    let Some(t) = text(rest) else { return false };
+    let file = Path::new(if first % 2 == 0 {
+        "fuzz.csv"
+    } else {
+        "fuzz.json"
+    });
+    named(
+        file,
+        parse_lift_table(file, t, "cam_deg").map(|table| {
+            for i in 0..8 {
+                let (l, dl, ddl) = table.eval(i as f64 * 0.9);
+                assert!(
+                    l.is_finite() && dl.is_finite() && ddl.is_finite(),
+                    "spline not finite"
+                );
+            }
+        }),
+    )
+}
+
+/// An outline's CSV text (`x_mm,y_mm` rows): the outline built and the self-lock check
+/// run with the default parameters.
+pub fn outline(bytes: &[u8]) -> bool {
+    let Some(t) = text(bytes) else { return false };
+    let file = Path::new("fuzz.csv");
+    named(
+        file,
+        parse_csv(file, t).and_then(|rows| {
+            let points: Vec<_> = rows.iter().map(|r| r.0).collect();
+            let outline = Outline::new(&points, true)
+                .map_err(|e| crate::Error::input(file, "outline", e.to_string()))?;
+            let _ = check("fuzz", &outline, &CheckParams::default());
+            Ok(())
+        }),
+    )
+}
