@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use vvl::calibrate::{Parameters, calibrate, table};
-use vvl::record::{check_outputs, write_atomic};
+use vvl::record::write_atomic;
 use vvl::scene::load_scene;
 
 use super::{EXIT_FAILED, EXIT_OK};
@@ -28,7 +28,7 @@ pub struct CalibrateArgs {
 
 pub fn run(a: CalibrateArgs) -> anyhow::Result<u8> {
     let scene = load_scene(&a.scene, &a.sets)?;
-    check_outputs(
+    super::checked_outputs(
         &super::run::outputs(&[("--out", &a.out)]),
         &scene.inputs,
         false,

@@ -11,8 +11,8 @@ use vvl::geometry::{
 };
 use vvl::hydraulics::PortCGeometry;
 use vvl::record::{
-    check_outputs, connect_stream, finish_recording, flush_stream, golden, is_stdout,
-    open_recording, record_check, write_atomic,
+    connect_stream, finish_recording, flush_stream, golden, is_stdout, open_recording,
+    record_check, write_atomic,
 };
 use vvl::scene::{ProfileForm, load_profile};
 
@@ -97,7 +97,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
     if !a.bless {
         inputs.extend(a.expect.clone());
     }
-    let dests = check_outputs(
+    let dests = super::checked_outputs(
         &super::run::outputs(&[("--out", &a.out), ("--rrd", &a.rrd), ("--expect", &blessed)]),
         &inputs,
         a.json,
@@ -111,6 +111,8 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
     }
     let json = serde_json::to_string_pretty(&report).context("serialising the report")? + "\n";
 
+    // All outputs from this run, even with another run writing the same ones.
+    let _lock = vvl::record::lock_outputs(&dests)?;
     if let Some(out) = &a.out {
         write_atomic(out, json.as_bytes())?;
     }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use vvl::record::{check_outputs, write_atomic};
+use vvl::record::write_atomic;
 use vvl::scene::load_profile;
 
 use super::EXIT_OK;
@@ -22,7 +22,7 @@ pub struct ExpandArgs {
 }
 
 pub fn run(a: ExpandArgs) -> anyhow::Result<u8> {
-    check_outputs(
+    super::checked_outputs(
         &super::run::outputs(&[("--out", &a.out)]),
         std::slice::from_ref(&a.profile),
         false,

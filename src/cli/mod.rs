@@ -28,6 +28,7 @@ mod progress;
 mod run;
 mod sensitivity;
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -66,7 +67,45 @@ enum Command {
 }
 
 /// Parses the command line, runs it and maps the outcome to an exit code.
+/// The directories that can hold this process's partial files, for the signal handler
+/// (the binary's only global state: a signal handler has no other way to reach them).
+static PARTIAL_DIRS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Exit code after SIGINT, SIGTERM or SIGHUP (128 + SIGINT, the shells' convention).
+pub const EXIT_INTERRUPTED: u8 = 130;
+
+/// [`vvl::record::check_outputs`], and the outputs' directories registered for the
+/// signal handler's clean-up.
+pub(crate) fn checked_outputs(
+    outputs: &[(&str, &std::path::Path)],
+    inputs: &[PathBuf],
+    stdout_busy: bool,
+) -> vvl::Result<Vec<vvl::record::Destination>> {
+    let dests = vvl::record::check_outputs(outputs, inputs, stdout_busy)?;
+    if let Ok(mut dirs) = PARTIAL_DIRS.lock() {
+        dirs.extend(vvl::record::partial_dirs(&dests));
+        dirs.sort();
+        dirs.dedup();
+    }
+    Ok(dests)
+}
+
+/// On SIGINT, SIGTERM or SIGHUP: remove this process's partial files (no destructor
+/// runs on a signal exit), say so, exit 130. Outputs already moved into place are
+/// complete; an output not yet written is not there at all.
+fn install_signal_cleanup() {
+    let _ = ctrlc::set_handler(|| {
+        let dirs = PARTIAL_DIRS.lock().map(|d| d.clone()).unwrap_or_default();
+        let removed = vvl::record::remove_own_partials(&dirs);
+        eprintln!(
+            "interrupted: stopped; {removed} partial file(s) removed, no output half-written"
+        );
+        std::process::exit(EXIT_INTERRUPTED.into());
+    });
+}
+
 pub fn main() -> ExitCode {
+    install_signal_cleanup();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check(args) => check::run(args),

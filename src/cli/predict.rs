@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use vvl::predict::{csv, markdown, predict};
-use vvl::record::{check_outputs, write_atomic};
+use vvl::record::write_atomic;
 use vvl::scene::load_scene;
 use vvl::study::default_threads;
 
@@ -37,7 +37,7 @@ pub struct PredictArgs {
 
 pub fn run(a: PredictArgs) -> anyhow::Result<u8> {
     let scene = load_scene(&a.scene, &a.sets)?;
-    check_outputs(
+    let dests = super::checked_outputs(
         &super::run::outputs(&[("--out", &a.out), ("--csv", &a.csv)]),
         &scene.inputs,
         false,
@@ -51,6 +51,8 @@ pub fn run(a: PredictArgs) -> anyhow::Result<u8> {
     )?;
     bar.finish();
     let text = markdown(&points);
+    // Both outputs from this run, even with another run writing the same ones.
+    let _lock = vvl::record::lock_outputs(&dests)?;
     if let Some(p) = &a.csv {
         write_atomic(p, csv(&points).as_bytes())?;
     }

@@ -9,7 +9,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use vvl::coupling::Summary;
-use vvl::record::{RecordTarget, check_outputs, is_stdout, record_run_to, run_csv, write_atomic};
+use vvl::record::{RecordTarget, is_stdout, record_run_to, run_csv, write_atomic};
 use vvl::run::{run_scene, summarise_scene};
 use vvl::scene::load_scene;
 
@@ -67,7 +67,7 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     }
     let scene = load_scene(&a.scene, &sets)?;
     // Every output checked before the run: directories, collisions, inputs, stdout.
-    let dests = check_outputs(
+    let dests = super::checked_outputs(
         &outputs(&[("--out", &a.out), ("--csv", &a.csv), ("--rrd", &a.rrd)]),
         &scene.inputs,
         a.json,
@@ -99,7 +99,9 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     bar.finish_and_clear();
     let summary = summarise_scene(&scene, &output);
     let json = serde_json::to_string_pretty(&summary).context("serialising the summary")? + "\n";
-    // Outputs first, so that a diverged run still leaves complete files.
+    // Outputs first, so that a diverged run still leaves complete files; all of them
+    // from this run, even with another run writing the same ones.
+    let lock = vvl::record::lock_outputs(&dests)?;
     if let Some(path) = &a.csv {
         write_atomic(path, run_csv(&output).as_bytes())?;
     }
@@ -114,6 +116,7 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     if let Some(path) = &a.out {
         write_atomic(path, json.as_bytes())?;
     }
+    drop(lock);
     // A closed stdout (`vvl run … | head`) is not an error of the run.
     let mut stdout: Box<dyn Write> = if summary_to_stderr {
         Box::new(std::io::stderr().lock())

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use vvl::record::{check_outputs, write_atomic};
+use vvl::record::write_atomic;
 use vvl::scene::load_scene;
 use vvl::sensitivity::{markdown, one_at_a_time};
 use vvl::study::default_threads;
@@ -46,7 +46,7 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<u8> {
         )));
     }
     let scene = load_scene(&a.scene, &a.sets)?;
-    check_outputs(
+    super::checked_outputs(
         &super::run::outputs(&[("--out", &a.out)]),
         &scene.inputs,
         false,

@@ -17,6 +17,18 @@
 //! one of the files the command reads (by file identity, so links and `..` do not hide
 //! it), at most one output goes to standard output. Its errors are input errors (exit
 //! 2) naming the flag and the path.
+//!
+//! Partial files are named `.vvl-<host>-<pid>-<random>.partial`. A normal exit, an
+//! error or a panic removes them (their guards); on SIGINT, SIGTERM or SIGHUP the
+//! binary removes its own ([`remove_own_partials`]) before it exits; a process killed
+//! outright (SIGKILL, power loss) leaves at most the one it was writing, which the next
+//! `check_outputs` into that directory removes ([`remove_stale_partials`]: files of
+//! this host whose process no longer exists).
+//!
+//! [`lock_outputs`] serialises the final writes of concurrent runs: it holds an
+//! exclusive lock on each output directory while a command moves its outputs into
+//! place, so two runs onto the same outputs leave all of one run's files, never the
+//! summary of one beside the CSV of the other.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -27,13 +39,144 @@ use crate::error::{Error, Result};
 /// (0666 less the umask) instead of tempfile's private 0600.
 fn builder() -> tempfile::Builder<'static, 'static> {
     let mut b = tempfile::Builder::new();
-    b.prefix(".vvl-").suffix(".partial");
+    b.prefix(own_prefix()).suffix(PARTIAL_SUFFIX);
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt as _;
         b.permissions(std::fs::Permissions::from_mode(0o666));
     }
     b
+}
+
+/// The ending of every partial file's name.
+pub const PARTIAL_SUFFIX: &str = ".partial";
+
+/// This machine's name as it appears in partial-file names (letters, digits, `.` and
+/// `_`; anything else becomes `_`).
+fn host() -> &'static str {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        let raw = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+            .unwrap_or_else(|_| "host".into());
+        let h: String = raw
+            .trim()
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '.' || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        if h.is_empty() { "host".into() } else { h }
+    })
+}
+
+/// The name prefix of this process's partial files.
+fn own_prefix() -> &'static str {
+    static PREFIX: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    PREFIX.get_or_init(|| format!(".vvl-{}-{}-", host(), std::process::id()))
+}
+
+/// The host and process id in a partial file's name, if it is one.
+fn partial_owner(name: &str) -> Option<(&str, u32)> {
+    let inner = name.strip_prefix(".vvl-")?.strip_suffix(PARTIAL_SUFFIX)?;
+    let mut parts = inner.rsplitn(3, '-');
+    let _random = parts.next()?;
+    let pid = parts.next()?.parse().ok()?;
+    let host = parts.next()?;
+    Some((host, pid))
+}
+
+/// Whether process `pid` of this host exists (Linux: `/proc/<pid>`; elsewhere it is
+/// taken to exist, so nothing is removed).
+fn process_exists(pid: u32) -> bool {
+    if cfg!(target_os = "linux") {
+        Path::new("/proc").join(pid.to_string()).exists()
+    } else {
+        true
+    }
+}
+
+/// Removes this process's partial files in `dirs` (for the signal handler: no
+/// destructor runs when the process exits from a signal). Returns how many.
+pub fn remove_own_partials(dirs: &[PathBuf]) -> usize {
+    remove_partials(dirs, |name| name.starts_with(own_prefix()))
+}
+
+/// Removes partial files in `dir` left by processes of this host that no longer exist
+/// (a run killed outright). Returns how many.
+pub fn remove_stale_partials(dir: &Path) -> usize {
+    remove_partials(&[dir.to_path_buf()], |name| {
+        partial_owner(name).is_some_and(|(h, pid)| {
+            h == host() && pid != std::process::id() && !process_exists(pid)
+        })
+    })
+}
+
+fn remove_partials(dirs: &[PathBuf], pick: impl Fn(&str) -> bool) -> usize {
+    let mut n = 0;
+    for dir in dirs {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name();
+            let Some(name) = name.to_str() else { continue };
+            if pick(name) && std::fs::remove_file(e.path()).is_ok() {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// The directories where a command's partial files can be: each regular-file
+/// output's directory, and the system's temporary directory (staged recordings for
+/// outputs that are not regular files).
+pub fn partial_dirs(dests: &[Destination]) -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = dests
+        .iter()
+        .filter_map(|d| match d {
+            Destination::File { path, .. } => Some(dir_of(path).to_path_buf()),
+            _ => None,
+        })
+        .collect();
+    dirs.push(std::env::temp_dir());
+    dirs.sort();
+    dirs.dedup();
+    dirs
+}
+
+/// Exclusive locks on output directories, released on drop.
+#[derive(Debug)]
+pub struct OutputLock {
+    _dirs: Vec<std::fs::File>,
+}
+
+/// Waits for and takes an exclusive lock on every directory of a regular-file output
+/// (in sorted order, so two commands cannot deadlock). Hold it while the outputs are
+/// moved into place.
+pub fn lock_outputs(dests: &[Destination]) -> Result<OutputLock> {
+    let mut dirs: Vec<PathBuf> = dests
+        .iter()
+        .filter_map(|d| match d {
+            Destination::File { path, .. } => Some(dir_of(path).to_path_buf()),
+            _ => None,
+        })
+        .collect();
+    dirs.sort();
+    dirs.dedup();
+    let mut held = Vec::new();
+    for dir in dirs {
+        let f = std::fs::File::open(&dir).map_err(|e| write_err(&dir, &e))?;
+        f.lock()
+            .map_err(|e| write_err(&dir, &format!("cannot lock the directory: {e}")))?;
+        held.push(f);
+    }
+    Ok(OutputLock { _dirs: held })
 }
 
 fn dir_of(path: &Path) -> &Path {
@@ -171,7 +314,10 @@ impl Staged {
     pub fn new(target: &Path) -> Result<Self> {
         let dir = match resolve(target)? {
             Destination::File { path, .. } => dir_of(&path).to_path_buf(),
-            Destination::Stdout | Destination::Through(_) => std::env::temp_dir(),
+            Destination::Stdout | Destination::Through(_) => {
+                remove_stale_partials(&std::env::temp_dir());
+                std::env::temp_dir()
+            }
         };
         let temp = builder()
             .tempfile_in(dir)
@@ -286,6 +432,8 @@ pub fn check_outputs(
                 existing,
             } => {
                 let dir = dir_of(real);
+                // What a run killed outright left here.
+                remove_stale_partials(dir);
                 // Writable: make (and drop) a temporary file where the output will be.
                 builder().tempfile_in(dir).map_err(|e| {
                     bad(

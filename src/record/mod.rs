@@ -14,7 +14,10 @@ pub mod recording;
 mod run_rrd;
 mod table_rrd;
 
-pub use atomic::{Destination, Staged, check_outputs, is_stdout, resolve, write_atomic};
+pub use atomic::{
+    Destination, OutputLock, PARTIAL_SUFFIX, Staged, check_outputs, is_stdout, lock_outputs,
+    partial_dirs, remove_own_partials, remove_stale_partials, resolve, write_atomic,
+};
 pub use check_rrd::{SWING_TIMELINE, record_check, swing_tick};
 pub use csv::{MECHANISM_COLUMNS, RUN_COLUMNS, mechanism_columns, run_csv};
 pub use recording::{

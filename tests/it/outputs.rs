@@ -184,3 +184,222 @@ fn a_link_is_followed_and_the_file_keeps_its_permissions() {
     let mode = std::fs::metadata(&file).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode, 0o600);
 }
+
+/// This host's name as vvl writes it into partial-file names.
+fn host() -> String {
+    let raw = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
+        .unwrap_or_else(|_| "host".into());
+    raw.trim()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The partial files in `dir`.
+fn partials(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".partial"))
+        .collect()
+}
+
+/// Every requested output is absent or complete: the summary parses, every CSV row
+/// has the header's number of fields and the file ends with a newline, the recording
+/// is not empty.
+fn absent_or_complete(dir: &std::path::Path) {
+    let out = dir.join("s.json");
+    if out.exists() {
+        let text = std::fs::read_to_string(&out).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).expect("a complete summary");
+    }
+    let csv = dir.join("r.csv");
+    if csv.exists() {
+        let text = std::fs::read_to_string(&csv).unwrap();
+        assert!(text.ends_with('\n'), "CSV cut short");
+        let mut lines = text.lines();
+        let n = lines.next().expect("header").split(',').count();
+        assert!(lines.all(|l| l.split(',').count() == n), "a short CSV row");
+    }
+    let rrd = dir.join("r.rrd");
+    if rrd.exists() {
+        assert!(
+            std::fs::metadata(&rrd).unwrap().len() > 0,
+            "empty recording"
+        );
+    }
+}
+
+/// A `vvl run` of the reference schedule (table load) writing three outputs into
+/// `dir`, started in the background.
+fn start_run(dir: &std::path::Path) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_vvl"))
+        .current_dir(repo())
+        .args([
+            "run",
+            SCENE,
+            "--quiet",
+            "--set",
+            "load.model=\"table\"",
+            "--out",
+        ])
+        .arg(dir.join("s.json"))
+        .arg("--csv")
+        .arg(dir.join("r.csv"))
+        .arg("--rrd")
+        .arg(dir.join("r.rrd"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start vvl")
+}
+
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = std::process::Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .is_ok_and(|s| s.success());
+    // The run may have finished already.
+    let _ = ok;
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn signals_at_any_moment_leave_no_partial_and_no_half_file() {
+    // How long a whole run takes here, so that the signals fall across start-up, the
+    // run and the writes at its end.
+    let dir = tempdir();
+    let t0 = std::time::Instant::now();
+    let status = start_run(dir.path()).wait().unwrap();
+    let whole = t0.elapsed().as_secs_f64();
+    assert!(status.success());
+    absent_or_complete(dir.path());
+    for (sig, fractions) in [
+        ("-INT", &[0.05, 0.5, 0.8, 0.9, 0.97][..]),
+        ("-TERM", &[0.3, 0.85, 0.95, 1.0][..]),
+    ] {
+        for &f in fractions {
+            let dir = tempdir();
+            let mut child = start_run(dir.path());
+            std::thread::sleep(std::time::Duration::from_secs_f64(f * whole));
+            signal(&child, sig);
+            let status = child.wait().unwrap();
+            let code = status.code();
+            assert!(
+                code == Some(130) || code == Some(0),
+                "{sig} at {f}·T: exit {status:?}"
+            );
+            assert!(
+                partials(dir.path()).is_empty(),
+                "{sig} at {f}·T left {:?}",
+                partials(dir.path())
+            );
+            absent_or_complete(dir.path());
+        }
+    }
+    // SIGKILL runs no handler: at most the one partial being written is left, and the
+    // next run into the directory removes it.
+    for f in [0.3, 0.8, 0.9, 0.95, 1.0] {
+        let dir = tempdir();
+        let mut child = start_run(dir.path());
+        std::thread::sleep(std::time::Duration::from_secs_f64(f * whole));
+        signal(&child, "-KILL");
+        let _ = child.wait();
+        let left = partials(dir.path());
+        assert!(left.len() <= 1, "SIGKILL at {f}·T left {left:?}");
+        absent_or_complete(dir.path());
+        let r = vvl([
+            "run",
+            SCENE,
+            "--quiet",
+            "--set",
+            "sim.t_end_s=0.01",
+            "--out",
+            dir.path().join("s.json").to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert!(
+            partials(dir.path()).is_empty(),
+            "not cleaned: {:?}",
+            partials(dir.path())
+        );
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn the_next_run_removes_partials_of_dead_processes_only() {
+    let dir = tempdir();
+    // A process id that no longer exists, and one that does (this test's).
+    let mut gone = std::process::Command::new("true").spawn().unwrap();
+    let dead = gone.id();
+    gone.wait().unwrap();
+    let stale = format!(".vvl-{}-{dead}-AbC123.partial", host());
+    let live = format!(".vvl-{}-{}-XyZ789.partial", host(), std::process::id());
+    let other_host = format!(".vvl-elsewhere-{dead}-Qrs456.partial");
+    for n in [&stale, &live, &other_host] {
+        std::fs::write(dir.path().join(n), "half").unwrap();
+    }
+    let r = vvl([
+        "run",
+        SCENE,
+        "--quiet",
+        "--set",
+        "sim.t_end_s=0.01",
+        "--out",
+        dir.path().join("s.json").to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let mut left = partials(dir.path());
+    left.sort();
+    let mut expect = vec![live.clone(), other_host.clone()];
+    expect.sort();
+    assert_eq!(
+        left, expect,
+        "only the dead process's partial of this host goes"
+    );
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn concurrent_runs_wait_for_each_others_writes() {
+    // Another run holding the directory's lock: this run finishes its simulation,
+    // then waits; its outputs appear only after the lock is released.
+    let dir = tempdir();
+    let held = std::fs::File::open(dir.path()).unwrap();
+    held.lock().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_vvl"))
+        .current_dir(repo())
+        .args([
+            "run",
+            SCENE,
+            "--quiet",
+            "--set",
+            "sim.t_end_s=0.01",
+            "--out",
+        ])
+        .arg(dir.path().join("s.json"))
+        .arg("--csv")
+        .arg(dir.path().join("r.csv"))
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "did not wait for the lock"
+    );
+    assert!(!dir.path().join("s.json").exists() && !dir.path().join("r.csv").exists());
+    held.unlock().unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success());
+    assert!(dir.path().join("s.json").exists() && dir.path().join("r.csv").exists());
+    absent_or_complete(dir.path());
+}
