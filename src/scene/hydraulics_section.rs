@@ -4,6 +4,7 @@
 use serde::Deserialize;
 
 use super::geometry_section::Geometry;
+use super::json::short_number;
 use super::validate::{Validator, circle_area};
 use crate::error::Result;
 use crate::hydraulics::{
@@ -273,10 +274,36 @@ pub(super) fn build(v: &Validator, h: &RawHydraulics, g: &Geometry) -> Result<Hy
         port_diameter: v.positive("hydraulics.port_c.diameter_mm", pc.diameter_mm, 100.0)? * 1e-3,
         vane_width: v.positive("hydraulics.port_c.vane_width_mm", pc.vane_width_mm, 100.0)? * 1e-3,
     };
-    if port_c.radius <= ri || port_c.radius >= ro {
+    if port_c.radius - 0.5 * port_c.port_diameter < ri
+        || port_c.radius + 0.5 * port_c.port_diameter > ro
+    {
         return Err(v.err(
             "hydraulics.port_c.radius_mm",
-            "port C must lie on the vane, between inner_radius_mm and outer_radius_mm",
+            format!(
+                "port C (diameter {} mm at r = {} mm) must lie on the vane face, between \
+                 inner_radius_mm = {} and outer_radius_mm = {}",
+                short_number(pc.diameter_mm),
+                short_number(pc.radius_mm),
+                short_number(r.inner_radius_mm),
+                short_number(r.outer_radius_mm)
+            ),
+        ));
+    }
+    // Two vanes and two stator shoes share the turn: each chamber's arc at the hub is
+    // 180° − vane − shoe, and the swing must fit in it. Dimensions are given to 0.1 mm,
+    // 0.8° at a 7 mm hub, so the swing may exceed the arc by the angle of 0.1 mm.
+    let vane_deg = (rotor_geom.vane_width / ri).to_degrees();
+    let shoe_deg = (rotor_geom.shoe_width / ri).to_degrees();
+    let chamber_deg = 180.0 - vane_deg - shoe_deg;
+    let span_deg = (swing.1 - swing.0).to_degrees();
+    if span_deg > chamber_deg + (1e-4 / ri).to_degrees() {
+        return Err(v.err(
+            "geometry.swing_deg",
+            format!(
+                "a {span_deg:.2}° swing does not fit the rotor: two {vane_deg:.2}° vanes \
+                 (vane_width_mm at inner_radius_mm) and two {shoe_deg:.2}° stator shoes \
+                 (shoe_width_mm) leave {chamber_deg:.2}° for each chamber's swing"
+            ),
         ));
     }
     let cv = &h.check_valve;

@@ -79,6 +79,16 @@ fn friction(
     Ok((pairs, get(GUIDE_FRICTION_KEY)?))
 }
 
+/// Most vertices of one polygon (the lobe, the output contour): the cost of a
+/// mechanical step grows with them, and the reference needs 7 201 and ~9 000.
+pub const MAX_POLYGON_VERTICES: usize = 200_000;
+
+/// Vertices of the output contour polygon: `fine_deg` steps over `[lo, hi]` degrees of
+/// lever angle, `coarse_deg` steps over the rest of the turn.
+pub fn output_contour_vertices(lo: f64, hi: f64, fine_deg: f64, coarse_deg: f64) -> f64 {
+    (hi - lo) / fine_deg + (360.0 - (hi - lo)).max(0.0) / coarse_deg + 2.0
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawMechanism {
@@ -213,7 +223,12 @@ pub(super) fn build(
         ));
     }
     let p = &raw.polygons;
-    v.count("polygons.lobe_vertices", p.lobe_vertices, 64, 200_000)?;
+    v.count(
+        "polygons.lobe_vertices",
+        p.lobe_vertices,
+        64,
+        MAX_POLYGON_VERTICES,
+    )?;
     let fine = v.positive("polygons.output_fine_step_deg", p.output_fine_step_deg, 5.0)?;
     let coarse = v.positive(
         "polygons.output_coarse_step_deg",
@@ -236,6 +251,19 @@ pub(super) fn build(
         return Err(v.err(
             "polygons.output_range_deg",
             format!("[{lo}, {hi}] must increase"),
+        ));
+    }
+    let output_vertices = output_contour_vertices(lo, hi, fine, coarse);
+    if output_vertices > MAX_POLYGON_VERTICES as f64 {
+        return Err(v.err(
+            "polygons.output_fine_step_deg",
+            format!(
+                "{} vertices of the output contour ({}° over its range, {}° elsewhere); at \
+                 most {MAX_POLYGON_VERTICES}",
+                super::json::short_number(output_vertices.round()),
+                super::json::short_number(fine),
+                super::json::short_number(coarse)
+            ),
         ));
     }
     let c = &raw.contact;
@@ -395,7 +423,24 @@ pub(super) fn check_reach(
             ));
         }
     }
-    m.rest_lever_angle(h0)
+    let psi0 = m
+        .rest_lever_angle(h0)
         .map_err(|e| v.err("camshaft_axis_mm", e.to_string()))?;
+    // The run starts with the valve on its seat: the output contour must not reach the
+    // tappet there, or the first step starts with the bodies overlapping.
+    let open_at_rest = m.chain.valve_lift(psi0);
+    if open_at_rest > 0.0 {
+        return Err(v.err(
+            "camshaft_axis_mm",
+            format!(
+                "at the start (crank angle of engine.crank_start_deg, lever at {:.3}°) the \
+                 output contour reaches {:.3} mm past the valve lash: the valve would start \
+                 pushed into its seat; move the camshaft axis, the tappet or the lash \
+                 (mechanism.valve_lash_mm)",
+                psi0.to_degrees(),
+                open_at_rest * 1e3
+            ),
+        ));
+    }
     Ok(levels)
 }

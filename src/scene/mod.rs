@@ -17,9 +17,11 @@ mod profile;
 mod scene_file;
 mod sim_section;
 mod validate;
+pub mod work;
 
 pub use intermediate::{IntermediateCam, load_intermediate};
 pub use lift_table::{load_lift_table, parse_lift_table};
+pub use mechanism_section::{MAX_POLYGON_VERTICES, output_contour_vertices};
 pub use overrides::apply_set;
 pub use profile::{
     MAX_VERTICES, Profile, ProfileForm, load_profile, parse_csv, parse_profile, parse_profile_json,
@@ -27,3 +29,4 @@ pub use profile::{
 };
 pub use scene_file::{Scene, load_scene, scene_from_text};
 pub use sim_section::MAX_OUTPUT_ROWS;
+pub use work::{WorkEstimate, WorkLimits};

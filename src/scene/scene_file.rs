@@ -26,11 +26,13 @@ use super::control_section::{self, RawControl};
 use super::geometry_section::{self, RawEngine, RawGeometry};
 use super::hydraulics_section::{self, RawHydraulics};
 use super::load_section::{self, RawLoad};
+use super::mechanism_section::output_contour_vertices;
 use super::mechanism_section::{self, RawMechanism};
 use super::overrides::{apply_set, has_path};
 use super::profile::{Profile, load_profile};
 use super::sim_section::{self, RawSim};
 use super::validate::Validator;
+use super::work::{WorkEstimate, WorkInputs};
 use crate::coupling::{Crank, LoadModel, RunSetup, TableLoad};
 use crate::error::Result;
 use crate::geometry::{CheckParams, CheckResult, check};
@@ -84,6 +86,8 @@ pub struct Scene {
     pub lift_levels: [f64; 3],
     /// The table load, from the mechanism's lock cycles (with `load.model = table`).
     pub table: Option<TableLoad>,
+    /// The run's work, estimated before any dynamics (within the scene's limits).
+    pub work: WorkEstimate,
 }
 
 /// Loads the scene at `path` with `--set` overrides.
@@ -134,6 +138,25 @@ pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene
     )?;
     let h0 = check.map.query(check.params.shift - setup.initial_swing).h;
     let lift_levels = mechanism_section::check_reach(&mv, &mechanism, hs, h0)?;
+    // The work, before the lock cycles of a table load or any other dynamics.
+    let (lo, hi) = mechanism.output_range;
+    let work = WorkEstimate::new(&WorkInputs {
+        load: raw.load.model,
+        t_end: setup.t_end,
+        output_step: setup.output_step,
+        mechanical_step: mechanism.rig.dt,
+        crank_speed: setup.crank.speed,
+        polygon_vertices: mechanism.lobe_vertices as f64
+            + output_contour_vertices(
+                lo.to_degrees(),
+                hi.to_degrees(),
+                mechanism.output_fine_step.to_degrees(),
+                mechanism.output_coarse_step.to_degrees(),
+            ),
+    });
+    if let Some((key, message)) = work.exceeds(&sim_section::limits(&v, &raw.sim)?) {
+        return Err(v.err(key, message));
+    }
     let table = match raw.load.model {
         LoadModel::Table => Some(load_section::table_load(
             &load_section::TableInputs {
@@ -161,6 +184,7 @@ pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene
         mechanism,
         lift_levels,
         table,
+        work,
     })
 }
 

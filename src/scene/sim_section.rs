@@ -4,6 +4,7 @@
 use serde::Deserialize;
 
 use super::validate::Validator;
+use super::work::WorkLimits;
 use crate::error::Result;
 use crate::hydraulics::{Dirk, Method};
 
@@ -24,6 +25,27 @@ pub(super) struct RawSim {
     /// (optional, default false; the summary then says so).
     #[serde(default)]
     allow_invalid_profile: bool,
+    /// Most mechanical steps the run may take (optional, default 1e7; `work` module).
+    #[serde(default)]
+    max_steps: Option<f64>,
+    /// Most memory the run may use (MiB; optional, default 1024; `work` module).
+    #[serde(default)]
+    max_memory_mib: Option<f64>,
+}
+
+/// The section's work limits (`work` module).
+pub(super) fn limits(v: &Validator, s: &RawSim) -> Result<WorkLimits> {
+    let d = WorkLimits::default();
+    Ok(WorkLimits {
+        max_steps: match s.max_steps {
+            Some(n) => v.range("sim.max_steps", n, 1.0, 1e12)?,
+            None => d.max_steps,
+        },
+        max_memory_bytes: match s.max_memory_mib {
+            Some(m) => v.range("sim.max_memory_mib", m, 16.0, 1e7)? * 1048576.0,
+            None => d.max_memory_bytes,
+        },
+    })
 }
 
 /// The validated section (SI).
@@ -57,7 +79,9 @@ pub(super) fn build(v: &Validator, s: &RawSim, supply_pa: f64) -> Result<Sim> {
             ),
         ));
     }
-    let rtol = v.range("sim.rtol", s.rtol, 1e-12, 1e-2)?;
+    // Below 1e-9 the error control asks for more than f64 pressures and the
+    // finite-difference Jacobian give (a contact run takes 60× the wall time at 1e-9).
+    let rtol = v.range("sim.rtol", s.rtol, 1e-9, 1e-2)?;
     let h0 = v.positive("sim.initial_step_s", s.initial_step_s, dt)?;
     let pmax = v.positive("sim.max_pressure_mpa", s.max_pressure_mpa, 1e4)? * 1e6;
     if pmax <= supply_pa {

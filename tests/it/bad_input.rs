@@ -286,3 +286,96 @@ fn messages_have_no_rust_type_names_and_short_numbers() {
         assert!(r.stderr.len() < 400, "{set}: long message {}", r.stderr);
     }
 }
+
+#[test]
+fn sections_that_do_not_fit_each_other_are_refused_before_the_run() {
+    let scene = crate::common::repo().join("scenes/reference.json");
+    for (set, key, needle) in [
+        // The swing beyond what two vanes and two shoes leave of the turn.
+        (
+            "geometry.swing_deg.1=120",
+            "geometry.swing_deg",
+            "does not fit the rotor",
+        ),
+        // Port C partly beyond the rotor's outer radius.
+        (
+            "hydraulics.port_c.radius_mm=13.9",
+            "hydraulics.port_c.radius_mm",
+            "must lie on the vane face",
+        ),
+        // The camshaft moved so that the output contour starts pressed into the tappet.
+        (
+            "mechanism.camshaft_axis_mm.1=30",
+            "mechanism.camshaft_axis_mm",
+            "past the valve lash",
+        ),
+    ] {
+        let r = vvl([
+            "run".as_ref(),
+            scene.as_os_str(),
+            "--allow-invalid-profile".as_ref(),
+            "--set".as_ref(),
+            set.as_ref(),
+        ]);
+        assert_eq!(r.code, 2, "{set}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(key) && r.stderr.contains(needle),
+            "{set}: {}",
+            r.stderr
+        );
+        assert!(r.stdout.is_empty(), "{set} ran: {}", r.stdout);
+    }
+}
+
+#[test]
+fn the_work_estimate_refuses_what_would_exceed_a_limit_and_its_key_raises_it() {
+    let scene = crate::common::repo().join("scenes/reference.json");
+    let sets = |extra: &[&str]| -> Vec<String> {
+        let mut v = vec![
+            "sim.t_end_s=20".to_string(),
+            "sim.output_step_s=0.001".into(),
+            "mechanism.step_s=1e-6".into(),
+        ];
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    // 2e7 mechanical steps: more than the default 1e7.
+    let e = vvl::scene::load_scene(&scene, &sets(&[]))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("sim.max_steps") && e.contains("2.000e7 mechanical steps"),
+        "{e}"
+    );
+    assert!(e.contains("MiB of memory"), "{e}");
+    let ok = vvl::scene::load_scene(&scene, &sets(&["sim.max_steps=1e8"])).expect("raised");
+    assert_eq!(ok.work.mechanical_steps, 2e7);
+    // 400 000 rows of the contact load: about 1.6 GiB, more than the default 1 GiB.
+    let e = vvl::scene::load_scene(&scene, &["sim.t_end_s=100".to_string()])
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("sim.max_memory_mib") && e.contains("4.000e5 output rows"),
+        "{e}"
+    );
+    let ok = vvl::scene::load_scene(
+        &scene,
+        &[
+            "sim.t_end_s=100".to_string(),
+            "sim.max_memory_mib=4096".into(),
+        ],
+    )
+    .expect("raised");
+    assert!(ok.work.memory_bytes > 1024.0 * 1048576.0);
+    // Through the binary: exit 2 before any work.
+    let r = vvl([
+        "run".as_ref(),
+        scene.as_os_str(),
+        "--set".as_ref(),
+        "sim.t_end_s=100".as_ref(),
+    ]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stdout.is_empty());
+}

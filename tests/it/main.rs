@@ -1,6 +1,7 @@
 //! The integration tests of vvl, one binary; each module names the behaviour it pins.
 
 mod bad_input;
+mod bounds;
 mod cli;
 mod closed_forms;
 mod common;
