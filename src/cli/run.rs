@@ -103,7 +103,18 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     // from this run, even with another run writing the same ones.
     let lock = vvl::record::lock_outputs(&dests)?;
     if let Some(path) = &a.csv {
-        write_atomic(path, run_csv(&output).as_bytes())?;
+        let mut csv = run_csv(&output);
+        // A run of an invalid profile (asked for) is marked in its first line.
+        if let Some(p) = summary.profile_check.as_ref().filter(|p| !p.valid) {
+            csv.insert_str(
+                0,
+                &format!(
+                    "# INVALID PROFILE: fails the self-lock check ({}); run with allow_invalid_profile\n",
+                    p.failed_checks.join(", ")
+                ),
+            );
+        }
+        write_atomic(path, csv.as_bytes())?;
     }
     let target = match (&a.rrd, &a.connect) {
         (Some(p), _) => Some(RecordTarget::File(p.clone())),

@@ -75,6 +75,22 @@ pub fn record_run(
             make_default: true,
         },
     )?;
+    // A run of a profile that fails the self-lock check says so at its first moment, on
+    // the events log and as a static entry, before anything else in the recording.
+    if let Some(p) = summary.profile_check.as_ref().filter(|p| !p.valid) {
+        let text = format!(
+            "INVALID PROFILE: the sprag profile fails the self-lock check with this scene's \
+             geometry ({}); run with allow_invalid_profile",
+            p.failed_checks.join(", ")
+        );
+        rec.set_duration_secs(super::recording::SIM_TIME, 0.0);
+        rec.set_time_sequence(super::recording::STEP, 0);
+        rec.log(
+            "events",
+            &rerun::TextLog::new(text.clone()).with_level(rerun::TextLogLevel::WARN),
+        )?;
+        rec.log_static("profile_check", &rerun::TextDocument::new(text))?;
+    }
     if out.rows.is_empty() {
         super::table_rrd::record_table_run(rec, scene, out, record_every)
     } else {

@@ -760,7 +760,11 @@ fn a_profile_that_cannot_lock_with_the_scenes_geometry_is_refused_unless_allowed
         assert!(r.stderr.contains(e), "`{e}` not in {}", r.stderr);
     }
     assert!(r.stdout.is_empty());
-    // Asked for, it runs, and the summary says the profile is invalid.
+    // Asked for, it runs, and the summary, the text and the recording say the profile
+    // is invalid.
+    let dir = tempdir();
+    let rrd = dir.path().join("invalid.rrd");
+    let csv = dir.path().join("invalid.csv");
     let r = vvl([
         "run",
         SCENE,
@@ -771,8 +775,35 @@ fn a_profile_that_cannot_lock_with_the_scenes_geometry_is_refused_unless_allowed
         "geometry.shift_deg=90",
         "--set",
         "sim.t_end_s=0.01",
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
+    let first = std::fs::read_to_string(&csv).unwrap();
+    assert!(first.starts_with("# INVALID PROFILE"), "{}", &first[..80]);
+    // The text summary says so too.
+    let text = vvl([
+        "run",
+        SCENE,
+        "--quiet",
+        "--allow-invalid-profile",
+        "--set",
+        "geometry.shift_deg=90",
+        "--set",
+        "sim.t_end_s=0.01",
+    ]);
+    assert!(
+        text.stdout.to_lowercase().contains("invalid"),
+        "{}",
+        text.stdout
+    );
+    if let Some(py) = rerun_python() {
+        let dump = rrd_read(&py, &rrd, &[]);
+        let entity = &dump["entities"]["profile_check"];
+        assert_eq!(entity["static_rows"], 1, "{entity}");
+    }
     let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(s["profile_check"]["valid"], false);
     let failed = s["profile_check"]["failed_checks"].as_array().unwrap();
