@@ -13,7 +13,7 @@ use vvl::record::{RecordTarget, is_stdout, record_run_to, run_csv, write_atomic}
 use vvl::run::{run_scene, summarise_scene};
 use vvl::scene::load_scene;
 
-use super::{EXIT_OK, EXIT_RUNTIME};
+use super::{EXIT_FAILED, EXIT_OK, EXIT_RUNTIME};
 
 /// Arguments of `vvl run`.
 #[derive(Debug, Args)]
@@ -48,6 +48,11 @@ pub struct RunArgs {
     /// (the same as `--set sim.allow_invalid_profile=true`; the summary says so).
     #[arg(long)]
     allow_invalid_profile: bool,
+    /// Exit 1 when a commanded switch does not reach its lock (the summary's `verdict`
+    /// names it), as `vvl check` does for a failed check; without it the verdict is
+    /// reported and the exit is 0
+    #[arg(long)]
+    require_reached: bool,
 }
 
 /// The (flag, path) pairs of the outputs asked for.
@@ -155,6 +160,9 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
         eprintln!("error: {d}");
         return Ok(EXIT_RUNTIME);
     }
+    if a.require_reached && !summary.verdict.pass {
+        return Ok(EXIT_FAILED);
+    }
     Ok(EXIT_OK)
 }
 
@@ -180,7 +188,7 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
             .map_or("-".to_string(), |l| format!("{l:.2} mm"));
         writeln!(
             o,
-            "  {:>6.3} s  {:>6} → {:<6}  response {:<12} final {:7.2}° (target {:.1}°), lift {}, setback {:.2}° over {} open events",
+            "  {:>6.3} s  {:>6} → {:<6}  response {:<12} final {:7.2}° (target {:.1}°), lift {}, setback {:.2}° over {} open events, {} valve-closed window(s){}",
             w.t_command_s,
             w.from,
             w.to,
@@ -189,9 +197,15 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
             w.target_deg,
             lift,
             w.max_setback_deg,
-            w.open_events
+            w.open_events,
+            w.valve_closed_windows,
+            match w.finished_with_valve_closed {
+                Some(false) => ", settled during a valve event",
+                _ => "",
+            }
         )?;
     }
+    writeln!(o, "  verdict: {}", s.verdict.text)?;
     if let Some(m) = &s.mechanism {
         let worst = m
             .valve_events

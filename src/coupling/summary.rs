@@ -45,6 +45,74 @@ pub struct SwitchReport {
     /// Largest motion away from the target within one valve-open event before the
     /// response (deg): how well the rotor holds.
     pub max_setback_deg: f64,
+    /// Valve-closed windows (stretches between valve events, where the sprag cam is
+    /// free to turn) from the command to the response, or to the end of the switch's
+    /// window when not reached: 1 when the switch was done before the next valve event.
+    pub valve_closed_windows: usize,
+    /// Whether the response ended with the valve closed (the swing settled in a
+    /// valve-closed window, not carried into the band during a valve event); null when
+    /// not reached or already at the target.
+    pub finished_with_valve_closed: Option<bool>,
+}
+
+/// The run's verdict: does every commanded switch reach its lock, and with the valve
+/// closed?
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    /// Every switch reached (or at its target when commanded), and the run completed.
+    pub pass: bool,
+    /// Switches commanded within the run.
+    pub switches: usize,
+    /// Switches reached (including those at their target when commanded).
+    pub reached: usize,
+    /// The switches not reached, as `from→to at T s`.
+    pub not_reached: Vec<String>,
+    /// The switches that settled during a valve event rather than in a valve-closed
+    /// window, as `from→to at T s` (reached, but not inside the window they had).
+    pub finished_with_valve_open: Vec<String>,
+    /// The one-line verdict the text summary prints.
+    pub text: String,
+}
+
+impl Verdict {
+    /// The verdict of `switches` in a run that `completed` (or not).
+    pub fn new(switches: &[SwitchReport], completed: bool) -> Self {
+        let label = |w: &SwitchReport| format!("{}→{} at {} s", w.from, w.to, w.t_command_s);
+        let not_reached: Vec<String> = switches.iter().filter(|w| !w.reached).map(label).collect();
+        let open: Vec<String> = switches
+            .iter()
+            .filter(|w| w.finished_with_valve_closed == Some(false))
+            .map(label)
+            .collect();
+        let reached = switches.len() - not_reached.len();
+        let pass = completed && not_reached.is_empty();
+        let mut text = format!(
+            "{} — {reached} of {} switches reached",
+            if pass { "PASS" } else { "FAIL" },
+            switches.len()
+        );
+        if !not_reached.is_empty() {
+            text += &format!("; not reached: {}", not_reached.join(", "));
+        }
+        if open.is_empty() {
+            if reached > 0 {
+                text += ", each settling with the valve closed";
+            }
+        } else {
+            text += &format!("; settled during a valve event: {}", open.join(", "));
+        }
+        if !completed {
+            text += "; the run stopped early";
+        }
+        Self {
+            pass,
+            switches: switches.len(),
+            reached,
+            not_reached,
+            finished_with_valve_open: open,
+            text,
+        }
+    }
 }
 
 /// Solver statistics and settings.
@@ -74,6 +142,8 @@ pub struct Summary {
     pub t_end_s: f64,
     /// Every commanded switch.
     pub switches: Vec<SwitchReport>,
+    /// Whether every switch reached its lock ([`Verdict`]).
+    pub verdict: Verdict,
     /// Highest chamber pressure (MPa gauge).
     pub peak_pressure_mpa: f64,
     /// Highest pressure of each chamber a1, a2, b1, b2 (MPa gauge).
@@ -150,6 +220,7 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         .windows(2)
         .filter(|w| w[0].check_valve_open() && !w[1].check_valve_open())
         .count();
+    let verdict = Verdict::new(&switches, out.divergence.is_none());
     Summary {
         scene: setup.name.clone(),
         load_model: out.load_model.name(),
@@ -161,6 +232,7 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         diagnosis: out.divergence.clone(),
         t_end_s: t_reached,
         switches,
+        verdict,
         peak_pressure_mpa: mpa(peaks.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
         peak_pressures_mpa: peaks.map(mpa),
         min_pressure_mpa: mpa(min_p),
@@ -250,6 +322,19 @@ fn switch(
             (false, _) => start = None,
         }
     }
+    // Valve-closed windows from the command to the response (or the window's end).
+    let mut windows = 0;
+    let mut closed_before = false;
+    for x in window.iter().filter(|x| x.t <= t_resp) {
+        if !x.valve_open && !closed_before {
+            windows += 1;
+        }
+        closed_before = !x.valve_open;
+    }
+    let finished_closed = match (response, last_out) {
+        (Some(_), Some(i)) => window.get(i + 1).map(|x| !x.valve_open),
+        _ => None,
+    };
     let last = window.last().copied();
     SwitchReport {
         from,
@@ -264,5 +349,7 @@ fn switch(
         towards_higher_lift: target < theta0,
         open_events: events,
         max_setback_deg: setback.to_degrees(),
+        valve_closed_windows: windows,
+        finished_with_valve_closed: finished_closed,
     }
 }

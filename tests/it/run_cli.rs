@@ -49,6 +49,59 @@ fn summary_json_has_the_documented_keys() {
 }
 
 #[test]
+fn a_switch_not_reached_fails_the_verdict_and_exits_1_under_require_reached() {
+    // The second command 0.1 s after the first: low → middle (0.32 s) cannot finish.
+    let sets = [
+        "--set",
+        "sim.t_end_s=1.0",
+        "--set",
+        "control.schedule.1.t_s=0.2",
+        "--set",
+        "control.schedule.2.t_s=1.1",
+    ];
+    let mut args = vec!["--json"];
+    args.extend_from_slice(&sets);
+    let r = run_args(&args);
+    assert_eq!(r.code, 0, "without --require-reached: {}", r.stderr);
+    let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let v = &s["verdict"];
+    assert_eq!(v["pass"], false, "{v}");
+    assert_eq!(v["switches"], 2);
+    assert_eq!(v["reached"], 1);
+    assert_eq!(v["not_reached"], serde_json::json!(["low→middle at 0.1 s"]));
+    assert!(v["text"].as_str().unwrap().starts_with("FAIL"), "{v}");
+    assert_eq!(s["switches"][0]["reached"], false);
+    assert_eq!(s["switches"][1]["reached"], true);
+    let w = &s["switches"][1];
+    assert!(w["valve_closed_windows"].as_u64().unwrap() >= 1, "{w}");
+    assert!(w["finished_with_valve_closed"].is_boolean(), "{w}");
+    let mut args = vec!["--require-reached"];
+    args.extend_from_slice(&sets);
+    let r = run_args(&args);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stdout.contains("verdict: FAIL") && r.stdout.contains("low→middle at 0.1 s"),
+        "{}",
+        r.stdout
+    );
+    // The reference schedule passes, and the text and JSON say the same.
+    let r = run_args(&["--require-reached", "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    assert_eq!(s["verdict"]["pass"], true);
+    assert_eq!(s["verdict"]["reached"], 5);
+    let text = run_args(&["--require-reached"]);
+    assert!(
+        text.stdout.contains(&format!(
+            "verdict: {}",
+            s["verdict"]["text"].as_str().unwrap()
+        )),
+        "{}",
+        text.stdout
+    );
+}
+
+#[test]
 fn csv_has_the_columns_and_one_row_per_output_step() {
     let dir = tempdir();
     let csv = dir.path().join("run.csv");
