@@ -1,6 +1,8 @@
-//! CSV time series of a run: a header with units in every column name, one row per
-//! output step, numbers in Rust's shortest round-trip form (so equal runs give equal
-//! bytes and a reader gets the exact values back).
+//! CSV time series of a run (written with the `csv` crate): a header with units in
+//! every column name, one row per output step, numbers as the shortest text that reads
+//! back as the same f64 — plain or with an exponent, whichever is shorter (`1e-200`,
+//! not 200 zeros; at most 24 characters) — so equal runs give equal bytes and a reader
+//! gets the exact values back; an empty cell where a value is undefined.
 
 use crate::coupling::{RunOutput, Sample};
 use crate::hydraulics::{Chamber, LPM_PER_M3_S, Line};
@@ -64,15 +66,19 @@ pub fn run_csv(out: &RunOutput) -> String {
 }
 
 fn samples_csv(samples: &[Sample], rows: &[MechanismRow]) -> String {
-    use std::fmt::Write as _;
     let mech = !rows.is_empty();
-    let mut s = RUN_COLUMNS.join(",");
+    let mut header: Vec<String> = RUN_COLUMNS.iter().map(|c| c.to_string()).collect();
     if mech {
-        s.push(',');
-        s.push_str(&mechanism_columns().join(","));
+        header.extend(mechanism_columns());
     }
-    s.push('\n');
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // Writing into memory cannot fail; a failure would be a bug worth a panic.
+    w.write_record(&header).expect("CSV into memory");
+    let mut record: Vec<String> = Vec::with_capacity(header.len());
     for (k, x) in samples.iter().enumerate() {
+        record.clear();
         let f = &x.out.flows;
         let nums = [
             x.t,
@@ -98,44 +104,43 @@ fn samples_csv(samples: &[Sample], rows: &[MechanismRow]) -> String {
             f.port_c * LPM_PER_M3_S,
             f.leakage * LPM_PER_M3_S,
         ];
-        for v in nums {
-            let _ = write!(s, "{v},");
-        }
-        let _ = write!(
-            s,
-            "{},{},{}",
-            u8::from(x.valve_open),
-            u8::from(x.out.cavitating),
-            x.mode.name()
-        );
+        record.extend(nums.into_iter().map(cell));
+        record.push(u8::from(x.valve_open).to_string());
+        record.push(u8::from(x.out.cavitating).to_string());
+        record.push(x.mode.name().to_string());
         if let Some(row) = rows.get(k).filter(|_| mech) {
-            let cell = |v: f64| {
-                if v.is_finite() {
-                    format!("{v}")
-                } else {
-                    String::new()
-                }
-            };
             let (locked, margin) = row
                 .lock
                 .as_ref()
                 .map_or((0, f64::NAN), |l| (u8::from(l.locked), l.margin * 1e3));
             let r = &row.reading;
-            let _ = write!(
-                s,
-                ",{},{},{},{},{}",
-                cell(row.audit.geometric),
-                cell(row.audit.power),
-                r.lever_angle.to_degrees(),
-                locked,
-                cell(margin),
+            record.push(cell(row.audit.geometric));
+            record.push(cell(row.audit.power));
+            record.push(cell(r.lever_angle.to_degrees()));
+            record.push(locked.to_string());
+            record.push(cell(margin));
+            record.extend(
+                r.pair_force
+                    .values()
+                    .chain(r.pair_friction.values())
+                    .map(|&f| cell(f)),
             );
-            for f in r.pair_force.values().chain(r.pair_friction.values()) {
-                let _ = write!(s, ",{f}");
-            }
-            let _ = write!(s, ",{}", r.valve_speed);
+            record.push(cell(r.valve_speed));
         }
-        s.push('\n');
+        w.write_record(&record).expect("CSV into memory");
     }
-    s
+    let bytes = w.into_inner().expect("CSV into memory");
+    // Every field is ASCII (numbers, mode names, column names).
+    String::from_utf8(bytes).expect("ASCII CSV")
+}
+
+/// One number as a CSV cell: the shortest text that reads back as the same f64, in
+/// plain or exponent notation, whichever is shorter (at most 24 characters:
+/// `-1.2345678901234567e-308`); an empty cell where the value is undefined (NaN, ±∞).
+pub fn cell(v: f64) -> String {
+    if v.is_finite() {
+        crate::scene::json::short_number(v)
+    } else {
+        String::new()
+    }
 }

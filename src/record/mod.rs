@@ -19,7 +19,7 @@ pub use atomic::{
     partial_dirs, remove_own_partials, remove_stale_partials, resolve, write_atomic,
 };
 pub use check_rrd::{SWING_TIMELINE, record_check, swing_tick};
-pub use csv::{MECHANISM_COLUMNS, RUN_COLUMNS, mechanism_columns, run_csv};
+pub use csv::{MECHANISM_COLUMNS, RUN_COLUMNS, cell, mechanism_columns, run_csv};
 pub use recording::{
     FACE_HALF_LENGTH_MM, FORCE_N_PER_MM, RUN_APP_ID, RecordTarget, SIM_TIME, STEP, connect_stream,
     finish_recording, flush_stream, open_recording, run_blueprint,

@@ -870,3 +870,47 @@ fn a_profile_that_cannot_lock_with_the_scenes_geometry_is_refused_unless_allowed
     assert_eq!(s["profile_check"]["valid"], true);
     assert_eq!(s["profile_check"]["failed_checks"], serde_json::json!([]));
 }
+
+#[test]
+fn every_csv_cell_round_trips_and_is_at_most_25_characters() {
+    // A contact run (every column) and numbers of every size.
+    let dir = tempdir();
+    let csv = dir.path().join("run.csv");
+    let r = vvl([
+        "run",
+        SCENE,
+        "--quiet",
+        "--set",
+        "sim.t_end_s=0.05",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut rows = 0;
+    for line in text.lines().skip(1) {
+        rows += 1;
+        for c in line.split(',') {
+            assert!(c.len() <= 25, "a {}-character cell: {c}", c.len());
+            if let Ok(x) = c.parse::<f64>() {
+                // The canonical shortest form: the text is what the f64 prints as.
+                assert_eq!(vvl::record::cell(x), c, "not the shortest round-trip form");
+                assert_eq!(
+                    vvl::record::cell(x).parse::<f64>().unwrap().to_bits(),
+                    x.to_bits()
+                );
+            }
+        }
+    }
+    assert!(rows > 100);
+    // Tiny and huge values take an exponent instead of hundreds of digits.
+    assert_eq!(vvl::record::cell(1e-200), "1e-200");
+    assert_eq!(
+        vvl::record::cell(-1.2345678901234567e-308),
+        "-1.2345678901234567e-308"
+    );
+    assert_eq!(vvl::record::cell(0.000125), "1.25e-4");
+    assert_eq!(vvl::record::cell(0.25), "0.25");
+    assert_eq!(vvl::record::cell(1500.0), "1500");
+    assert_eq!(vvl::record::cell(f64::NAN), "");
+}
