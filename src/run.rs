@@ -46,5 +46,6 @@ pub fn summarise_scene(scene: &Scene, out: &RunOutput) -> Summary {
             .map(|c| c.name)
             .collect(),
     });
+    s.provenance = Some(scene.provenance());
     s
 }

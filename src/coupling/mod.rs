@@ -27,7 +27,7 @@ pub use standalone::{
     run, snap_command,
 };
 pub use summary::{
-    IntegratorReport, ProfileVerdict, Summary, SwitchReport, Verdict, summarise,
-    summarise_mechanism,
+    InputHash, IntegratorReport, ProfileVerdict, Provenance, Summary, SwitchReport, Verdict,
+    summarise, summarise_mechanism,
 };
 pub use table_load::{CYCLE_RAD, TableLoad};

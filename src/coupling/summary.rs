@@ -168,8 +168,38 @@ pub struct Summary {
     /// The sprag profile's self-lock check with the scene's geometry (None where the
     /// summary is made without a scene).
     pub profile_check: Option<ProfileVerdict>,
+    /// Where the summary comes from (None where it is made without a scene).
+    pub provenance: Option<Provenance>,
     /// Events.
     pub events: Vec<Event>,
+}
+
+/// Where a summary comes from: enough to tell two runs apart and to reproduce one.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Provenance {
+    /// The vvl version (Cargo.toml).
+    pub vvl_version: &'static str,
+    /// The git commit vvl was built from (`-dirty` with uncommitted changes at build
+    /// time, `unknown` outside a work tree).
+    pub vvl_commit: &'static str,
+    /// The scene file as given on the command line.
+    pub scene_file: String,
+    /// The `--set` overrides as given, in order.
+    pub overrides: Vec<String>,
+    /// Every file the run read, with the SHA-256 of its content.
+    pub inputs: Vec<InputHash>,
+    /// The scene after the overrides, its file paths made absolute: saved as a file it
+    /// runs as is (`vvl run` of it gives the same rows).
+    pub effective_scene: serde_json::Value,
+}
+
+/// One input file and the SHA-256 of its content (hex).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InputHash {
+    /// The path as the run read it.
+    pub path: String,
+    /// SHA-256 of the bytes (lower-case hex).
+    pub sha256: String,
 }
 
 /// The sprag profile's self-lock check with the run's geometry, as the run used it: a
@@ -248,6 +278,7 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         },
         mechanism: None,
         profile_check: None,
+        provenance: None,
         events: out.events.clone(),
     }
 }

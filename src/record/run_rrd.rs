@@ -75,6 +75,15 @@ pub fn record_run(
             make_default: true,
         },
     )?;
+    // Where the recording comes from, as a recording property (the summary's
+    // provenance: version, commit, overrides, input hashes, effective scene).
+    if let Some(p) = &summary.provenance {
+        let text = serde_json::to_string_pretty(p).unwrap_or_default();
+        rec.send_property(
+            "provenance",
+            &rerun::TextDocument::from_markdown(format!("```json\n{text}\n```")),
+        )?;
+    }
     // A run of a profile that fails the self-lock check says so at its first moment, on
     // the events log and as a static entry, before anything else in the recording.
     if let Some(p) = summary.profile_check.as_ref().filter(|p| !p.valid) {

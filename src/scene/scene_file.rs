@@ -34,6 +34,7 @@ use super::sim_section::{self, RawSim};
 use super::validate::Validator;
 use super::work::{WorkEstimate, WorkInputs};
 use crate::coupling::{Crank, LoadModel, RunSetup, TableLoad};
+use crate::coupling::{InputHash, Provenance};
 use crate::error::Result;
 use crate::geometry::{CheckParams, CheckResult, check};
 use crate::mechanism::MechanismSetup;
@@ -88,6 +89,63 @@ pub struct Scene {
     pub table: Option<TableLoad>,
     /// The run's work, estimated before any dynamics (within the scene's limits).
     pub work: WorkEstimate,
+    /// The `--set` overrides as given.
+    pub overrides: Vec<String>,
+}
+
+/// The keys of a scene that name files (relative to the scene's directory).
+pub const FILE_KEYS: [&str; 3] = [
+    "sprag_profile",
+    "mechanism.lobe_table",
+    "mechanism.intermediate_cam",
+];
+
+impl Scene {
+    /// Where a run of this scene comes from ([`Provenance`]): the version and commit,
+    /// the overrides, the SHA-256 of every input file, and the effective scene with its
+    /// file paths made absolute. Reads the input files again to hash them.
+    pub fn provenance(&self) -> Provenance {
+        let base = self.path.parent().unwrap_or(Path::new("."));
+        let mut effective = self.value.clone();
+        for key in FILE_KEYS {
+            let mut node = Some(&mut effective);
+            for part in key.split('.') {
+                node = node.and_then(|n| n.get_mut(part));
+            }
+            if let Some(v) = node
+                && let Some(rel) = v.as_str()
+            {
+                let joined = base.join(rel);
+                let abs = std::fs::canonicalize(&joined).unwrap_or(joined);
+                *v = Value::String(abs.to_string_lossy().into_owned());
+            }
+        }
+        let inputs = self
+            .inputs
+            .iter()
+            .map(|p| InputHash {
+                path: p.to_string_lossy().into_owned(),
+                sha256: std::fs::read(p).map_or_else(
+                    |e| format!("unreadable: {e}"),
+                    |bytes| {
+                        use sha2::Digest as _;
+                        sha2::Sha256::digest(&bytes)
+                            .iter()
+                            .map(|b| format!("{b:02x}"))
+                            .collect()
+                    },
+                ),
+            })
+            .collect();
+        Provenance {
+            vvl_version: env!("CARGO_PKG_VERSION"),
+            vvl_commit: env!("VVL_GIT_COMMIT"),
+            scene_file: self.path.to_string_lossy().into_owned(),
+            overrides: self.overrides.clone(),
+            inputs,
+            effective_scene: effective,
+        }
+    }
 }
 
 /// Loads the scene at `path` with `--set` overrides.
@@ -185,6 +243,7 @@ pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene
         lift_levels,
         table,
         work,
+        overrides: sets.to_vec(),
     })
 }
 

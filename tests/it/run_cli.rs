@@ -856,6 +856,9 @@ fn a_profile_that_cannot_lock_with_the_scenes_geometry_is_refused_unless_allowed
         let dump = rrd_read(&py, &rrd, &[]);
         let entity = &dump["entities"]["profile_check"];
         assert_eq!(entity["static_rows"], 1, "{entity}");
+        // Every recording carries the run's provenance as a recording property.
+        let prop = &dump["entities"]["__properties/provenance"];
+        assert_eq!(prop["static_rows"], 1, "{prop}");
     }
     let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(s["profile_check"]["valid"], false);
@@ -913,4 +916,104 @@ fn every_csv_cell_round_trips_and_is_at_most_25_characters() {
     assert_eq!(vvl::record::cell(0.25), "0.25");
     assert_eq!(vvl::record::cell(1500.0), "1500");
     assert_eq!(vvl::record::cell(f64::NAN), "");
+}
+
+#[test]
+fn the_summarys_effective_scene_reproduces_the_run() {
+    let dir = tempdir();
+    let (csv_a, out_a) = (dir.path().join("a.csv"), dir.path().join("a.json"));
+    let r = run_args(&[
+        "--set",
+        "sim.t_end_s=1.5",
+        "--set",
+        "hydraulics.supply_pressure_mpa=0.15",
+        "--csv",
+        csv_a.to_str().unwrap(),
+        "--out",
+        out_a.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_a).unwrap()).unwrap();
+    let p = a["provenance"].clone();
+    let p = &p;
+    assert_eq!(p["vvl_version"], env!("CARGO_PKG_VERSION"));
+    assert!(
+        p["vvl_commit"].as_str().is_some_and(|c| !c.is_empty()),
+        "{p}"
+    );
+    assert_eq!(
+        p["overrides"],
+        serde_json::json!([
+            "load.model=\"table\"",
+            "sim.t_end_s=1.5",
+            "hydraulics.supply_pressure_mpa=0.15"
+        ])
+    );
+    let inputs = p["inputs"].as_array().unwrap();
+    assert!(inputs.len() >= 4, "{inputs:?}");
+    for i in inputs {
+        let h = i["sha256"].as_str().unwrap();
+        assert_eq!(h.len(), 64, "{i}");
+        assert!(h.chars().all(|c| c.is_ascii_hexdigit()));
+    }
+    // Saved anywhere, the effective scene runs as is, and gives the same rows and the
+    // same summary but for the provenance.
+    let elsewhere = tempdir();
+    let scene_b = elsewhere.path().join("effective.json");
+    std::fs::write(
+        &scene_b,
+        serde_json::to_string_pretty(&p["effective_scene"]).unwrap(),
+    )
+    .unwrap();
+    let (csv_b, out_b) = (dir.path().join("b.csv"), dir.path().join("b.json"));
+    let r = vvl([
+        "run",
+        scene_b.to_str().unwrap(),
+        "--quiet",
+        "--csv",
+        csv_b.to_str().unwrap(),
+        "--out",
+        out_b.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(
+        std::fs::read(&csv_a).unwrap(),
+        std::fs::read(&csv_b).unwrap(),
+        "CSV differs"
+    );
+    let mut b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_b).unwrap()).unwrap();
+    assert_eq!(b["provenance"]["overrides"], serde_json::json!([]));
+    let mut a = a;
+    a.as_object_mut().unwrap().remove("provenance");
+    b.as_object_mut().unwrap().remove("provenance");
+    assert_eq!(a, b, "summaries differ");
+    // The content hashes are the files' (the same profile read through another path).
+    let profile_a = inputs
+        .iter()
+        .find(|i| {
+            i["path"]
+                .as_str()
+                .unwrap()
+                .ends_with("mechanism_sprag.json")
+        })
+        .unwrap();
+    let b_inputs =
+        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&out_b).unwrap())
+            .unwrap()["provenance"]["inputs"]
+            .clone();
+    let profile_b = b_inputs
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|i| {
+            i["path"]
+                .as_str()
+                .unwrap()
+                .ends_with("mechanism_sprag.json")
+        })
+        .unwrap()
+        .clone();
+    assert_eq!(profile_a["sha256"], profile_b["sha256"]);
 }
