@@ -137,6 +137,15 @@ fn remove_partials(dirs: &[PathBuf], pick: impl Fn(&str) -> bool) -> usize {
 /// output's directory, and the system's temporary directory (staged recordings for
 /// outputs that are not regular files).
 pub fn partial_dirs(dests: &[Destination]) -> Vec<PathBuf> {
+    let mut dirs = file_dirs(dests);
+    dirs.push(std::env::temp_dir());
+    dirs.sort();
+    dirs.dedup();
+    dirs
+}
+
+/// The directories of the regular-file outputs, sorted, each once.
+fn file_dirs(dests: &[Destination]) -> Vec<PathBuf> {
     let mut dirs: Vec<PathBuf> = dests
         .iter()
         .filter_map(|d| match d {
@@ -144,7 +153,6 @@ pub fn partial_dirs(dests: &[Destination]) -> Vec<PathBuf> {
             _ => None,
         })
         .collect();
-    dirs.push(std::env::temp_dir());
     dirs.sort();
     dirs.dedup();
     dirs
@@ -160,17 +168,8 @@ pub struct OutputLock {
 /// (in sorted order, so two commands cannot deadlock). Hold it while the outputs are
 /// moved into place.
 pub fn lock_outputs(dests: &[Destination]) -> Result<OutputLock> {
-    let mut dirs: Vec<PathBuf> = dests
-        .iter()
-        .filter_map(|d| match d {
-            Destination::File { path, .. } => Some(dir_of(path).to_path_buf()),
-            _ => None,
-        })
-        .collect();
-    dirs.sort();
-    dirs.dedup();
     let mut held = Vec::new();
-    for dir in dirs {
+    for dir in file_dirs(dests) {
         let f = std::fs::File::open(&dir).map_err(|e| write_err(&dir, &e))?;
         f.lock()
             .map_err(|e| write_err(&dir, &format!("cannot lock the directory: {e}")))?;

@@ -261,13 +261,35 @@ fn start_run(dir: &std::path::Path) -> std::process::Child {
         .expect("start vvl")
 }
 
+/// Sends `sig` to the child (which may have finished already: then nothing happens).
 fn signal(child: &std::process::Child, sig: &str) {
-    let ok = std::process::Command::new("kill")
+    let _ = std::process::Command::new("kill")
         .args([sig, &child.id().to_string()])
-        .status()
-        .is_ok_and(|s| s.success());
-    // The run may have finished already.
-    let _ = ok;
+        .status();
+}
+
+/// A short `vvl run` writing its summary into `dir` (it also cleans up after others).
+fn short_run_into(dir: &std::path::Path) {
+    let r = vvl([
+        "run",
+        SCENE,
+        "--quiet",
+        "--set",
+        "sim.t_end_s=0.01",
+        "--out",
+        dir.join("s.json").to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+}
+
+/// Starts a run into a fresh directory and sends it `sig` after `seconds`.
+fn signalled_run(sig: &str, seconds: f64) -> (tempfile::TempDir, std::process::ExitStatus) {
+    let dir = tempdir();
+    let mut child = start_run(dir.path());
+    std::thread::sleep(std::time::Duration::from_secs_f64(seconds));
+    signal(&child, sig);
+    let status = child.wait().unwrap();
+    (dir, status)
 }
 
 #[cfg(target_os = "linux")]
@@ -286,11 +308,7 @@ fn signals_at_any_moment_leave_no_partial_and_no_half_file() {
         ("-TERM", &[0.3, 0.85, 0.95, 1.0][..]),
     ] {
         for &f in fractions {
-            let dir = tempdir();
-            let mut child = start_run(dir.path());
-            std::thread::sleep(std::time::Duration::from_secs_f64(f * whole));
-            signal(&child, sig);
-            let status = child.wait().unwrap();
+            let (dir, status) = signalled_run(sig, f * whole);
             let code = status.code();
             assert!(
                 code == Some(130) || code == Some(0),
@@ -307,24 +325,11 @@ fn signals_at_any_moment_leave_no_partial_and_no_half_file() {
     // SIGKILL runs no handler: at most the one partial being written is left, and the
     // next run into the directory removes it.
     for f in [0.3, 0.8, 0.9, 0.95, 1.0] {
-        let dir = tempdir();
-        let mut child = start_run(dir.path());
-        std::thread::sleep(std::time::Duration::from_secs_f64(f * whole));
-        signal(&child, "-KILL");
-        let _ = child.wait();
+        let (dir, _) = signalled_run("-KILL", f * whole);
         let left = partials(dir.path());
         assert!(left.len() <= 1, "SIGKILL at {f}·T left {left:?}");
         absent_or_complete(dir.path());
-        let r = vvl([
-            "run",
-            SCENE,
-            "--quiet",
-            "--set",
-            "sim.t_end_s=0.01",
-            "--out",
-            dir.path().join("s.json").to_str().unwrap(),
-        ]);
-        assert_eq!(r.code, 0, "{}", r.stderr);
+        short_run_into(dir.path());
         assert!(
             partials(dir.path()).is_empty(),
             "not cleaned: {:?}",
@@ -347,16 +352,7 @@ fn the_next_run_removes_partials_of_dead_processes_only() {
     for n in [&stale, &live, &other_host] {
         std::fs::write(dir.path().join(n), "half").unwrap();
     }
-    let r = vvl([
-        "run",
-        SCENE,
-        "--quiet",
-        "--set",
-        "sim.t_end_s=0.01",
-        "--out",
-        dir.path().join("s.json").to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    short_run_into(dir.path());
     let mut left = partials(dir.path());
     left.sort();
     let mut expect = vec![live.clone(), other_host.clone()];

@@ -399,7 +399,19 @@ fn no_assumed_parameter_within_20_percent_stops_a_single_step() {
         r.stdout, r.stderr
     );
     let got = std::fs::read_to_string(&table).unwrap();
-    assert!(!got.contains("invalid"), "{got}");
+    // Four neighbours are designs that cannot be built, refused as such: port C's
+    // 2.89 mm bore at 8.4 mm would break into the hub (r 7 mm) and at 12.6 mm out of the
+    // housing (r 14 mm); 20 % wider shoes or vanes leave less than the 105° swing.
+    let invalid: Vec<&str> = got.lines().filter(|l| l.contains("invalid")).collect();
+    assert_eq!(invalid.len(), 8, "{invalid:#?}");
+    for l in &invalid {
+        let geometry = (l.starts_with("| hydraulics.port_c.radius_mm |")
+            && l.contains("must lie on the vane face"))
+            || ((l.starts_with("| hydraulics.rotor.shoe_width_mm | 1.2 |")
+                || l.starts_with("| hydraulics.rotor.vane_width_mm | 1.2 |"))
+                && l.contains("does not fit the rotor"));
+        assert!(geometry, "a neighbour refused for another reason: {l}");
+    }
     let want = std::fs::read_to_string(repo().join("scenes/sensitivity.md")).unwrap();
     assert_eq!(
         got, want,
