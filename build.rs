@@ -36,7 +36,5 @@ fn main() {
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
-    for d in ["src"] {
-        println!("cargo:rerun-if-changed={d}");
-    }
+    println!("cargo:rerun-if-changed=src");
 }

@@ -341,8 +341,8 @@ fn the_work_estimate_refuses_what_would_exceed_a_limit_and_its_key_raises_it() {
     };
     // 2e7 mechanical steps: more than the default 1e7.
     let e = vvl::scene::load_scene(&scene, &sets(&[]))
-        .err()
-        .expect("refused")
+        .map(|_| ())
+        .expect_err("refused")
         .to_string();
     assert!(
         e.contains("sim.max_steps") && e.contains("2.000e7 mechanical steps"),
@@ -353,8 +353,8 @@ fn the_work_estimate_refuses_what_would_exceed_a_limit_and_its_key_raises_it() {
     assert_eq!(ok.work.mechanical_steps, 2e7);
     // 400 000 rows of the contact load: about 1.6 GiB, more than the default 1 GiB.
     let e = vvl::scene::load_scene(&scene, &["sim.t_end_s=100".to_string()])
-        .err()
-        .expect("refused")
+        .map(|_| ())
+        .expect_err("refused")
         .to_string();
     assert!(
         e.contains("sim.max_memory_mib") && e.contains("4.000e5 output rows"),

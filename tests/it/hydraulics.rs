@@ -713,7 +713,7 @@ fn a_row_that_breaks_a_physical_law_stops_the_run_naming_the_law() {
     // The laws every output row is checked against: no chamber more than one
     // cavitation band below the vapour pressure, no swing a degree past an end stop.
     let (sc, out, _) = simulate(&["sim.t_end_s=0.05"]);
-    let row = out.samples.last().unwrap().clone();
+    let row = *out.samples.last().unwrap();
     assert!(
         vvl::coupling::limits(&sc.setup, &row).is_none(),
         "the reference row is lawful"
@@ -721,7 +721,7 @@ fn a_row_that_breaks_a_physical_law_stops_the_run_naming_the_law() {
     let fluid = &sc.setup.circuit.fluid;
     let vapour_g = fluid.vapour_pressure_pa - fluid.p_atm_pa;
     let band = sc.setup.circuit.cavitation_band_pa;
-    let mut under = row.clone();
+    let mut under = row;
     under.chambers[Chamber::B2] = vapour_g - 0.9 * band;
     assert!(
         vvl::coupling::limits(&sc.setup, &under).is_none(),
@@ -731,7 +731,7 @@ fn a_row_that_breaks_a_physical_law_stops_the_run_naming_the_law() {
     let d = vvl::coupling::limits(&sc.setup, &under).expect("below the vapour pressure");
     assert_eq!(d.location, "chamber b2", "{d:?}");
     assert!(d.detail.contains("vapour pressure"), "{d:?}");
-    let mut past = row.clone();
+    let mut past = row;
     past.theta = sc.setup.rotor.swing.1 + 1.01 * vvl::coupling::SWING_STOP_ALLOWANCE_RAD;
     let d = vvl::coupling::limits(&sc.setup, &past).expect("past the stop");
     assert!(
