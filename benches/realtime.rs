@@ -23,7 +23,7 @@ fn best_of_three(scene: &vvl::scene::Scene) -> (f64, PhaseSeconds, vvl::coupling
     let mut last = None;
     for _ in 0..3 {
         let t = Instant::now();
-        let out = run_scene(scene, &mut |_| {}).expect("run");
+        let out = run_scene(scene, &mut |_| true).expect("run");
         let wall = t.elapsed().as_secs_f64();
         let phases = out.phase_seconds.unwrap_or_default();
         if best.is_none_or(|b| wall < b.0) {
@@ -62,7 +62,7 @@ fn main() {
     )
     .expect("scene");
     let t = Instant::now();
-    run_scene(&table, &mut |_| {}).expect("table run");
+    run_scene(&table, &mut |_| true).expect("table run");
     let wall_table = t.elapsed().as_secs_f64();
     println!(
         "contact load, {t_sim} s simulated in {wall:.3} s wall: real-time factor {:.3} ({:.1} µs per mechanical step, {steps} steps)",

@@ -347,7 +347,7 @@ pub fn evaluate(path: &std::path::Path, base: &[String], p: Parameters) -> Resul
                 let sets = &sets;
                 s.spawn(move || -> Result<Vec<Step>> {
                     let scene = load(path, sets, extra)?;
-                    let out = run_scene(&scene, &mut |_| {})?;
+                    let out = run_scene(&scene, &mut |_| true)?;
                     Ok(steps(&summarise_scene(&scene, &out)))
                 })
             })

@@ -10,10 +10,11 @@ use crate::scene::Scene;
 
 /// Runs a validated scene with its load model: the actuator coupled to the rapier
 /// mechanism (contact), or the stand-alone actuator with the table load from the
-/// mechanism's lock cycles. `progress` gets the simulated time after each output row. A
+/// mechanism's lock cycles. `progress` gets the simulated time after each output row and
+/// stops the run by returning false (the output is then `interrupted`). A
 /// mechanism the scene describes but rapier cannot build is an input error naming the
 /// scene key.
-pub fn run_scene(scene: &Scene, progress: &mut dyn FnMut(f64)) -> Result<RunOutput> {
+pub fn run_scene(scene: &Scene, progress: &mut dyn FnMut(f64) -> bool) -> Result<RunOutput> {
     match (scene.load_model, &scene.table) {
         (LoadModel::Table, Some(table)) => Ok(run(&scene.setup, table, progress)),
         _ => run_contact(

@@ -102,7 +102,7 @@ pub fn outcome(path: &std::path::Path, sets: &[String], extra: &[String]) -> Res
         Err(e) if e.is_bad_input() => return Ok(Outcome::Invalid(e.to_string())),
         Err(e) => return Err(e),
     };
-    let out = match run_scene(&scene, &mut |_| {}) {
+    let out = match run_scene(&scene, &mut |_| true) {
         Ok(o) => o,
         Err(e) if e.is_bad_input() => return Ok(Outcome::Invalid(e.to_string())),
         Err(e) => return Err(e),

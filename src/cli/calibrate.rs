@@ -35,6 +35,7 @@ pub fn run(a: CalibrateArgs) -> anyhow::Result<u8> {
     )?;
     let cal = calibrate(&a.scene, &a.sets)?;
     let text = table(&cal);
+    let _writing = super::write_phase();
     match &a.out {
         Some(p) => write_atomic(p, text.as_bytes())?,
         None => outln!("{text}"),

@@ -112,6 +112,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
     let json = serde_json::to_string_pretty(&report).context("serialising the report")? + "\n";
 
     // All outputs from this run, even with another run writing the same ones.
+    let _writing = super::write_phase();
     let _lock = vvl::record::lock_outputs(&dests)?;
     if let Some(out) = &a.out {
         write_atomic(out, json.as_bytes())?;

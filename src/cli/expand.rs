@@ -52,6 +52,7 @@ pub fn run(a: ExpandArgs) -> anyhow::Result<u8> {
         });
         serde_json::to_string_pretty(&v)? + "\n"
     };
+    let _writing = super::write_phase();
     match &a.out {
         Some(path) => write_atomic(path, text.as_bytes())?,
         None => out!("{text}"),

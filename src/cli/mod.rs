@@ -90,11 +90,56 @@ pub(crate) fn checked_outputs(
     Ok(dests)
 }
 
-/// On SIGINT, SIGTERM or SIGHUP: remove this process's partial files (no destructor
-/// runs on a signal exit), say so, exit 130. Outputs already moved into place are
-/// complete; an output not yet written is not there at all.
+/// Set while `vvl run` simulates or any command moves its outputs into place: a
+/// signal is then deferred (the run stops at its next row; writes finish) instead of
+/// ending the process at once.
+static DEFER: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+/// Set by a deferred signal.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Enters or leaves a run's simulation (signals deferred, see [`DEFER`]).
+pub(crate) fn run_phase(on: bool) {
+    DEFER.store(on, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Whether a signal asked the command to stop.
+pub(crate) fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// Signals deferred while the outputs are moved into place: a signal meanwhile lets
+/// the writes finish, then the process exits 130 when the guard is dropped.
+pub(crate) struct WritePhase;
+
+/// Starts a [`WritePhase`].
+pub(crate) fn write_phase() -> WritePhase {
+    DEFER.store(true, std::sync::atomic::Ordering::SeqCst);
+    WritePhase
+}
+
+impl Drop for WritePhase {
+    fn drop(&mut self) {
+        DEFER.store(false, std::sync::atomic::Ordering::SeqCst);
+        if interrupted() {
+            eprintln!("interrupted: the outputs are complete; exiting");
+            std::process::exit(EXIT_INTERRUPTED.into());
+        }
+    }
+}
+
+/// On SIGINT, SIGTERM or SIGHUP. While a run simulates or outputs are being written:
+/// the first signal is deferred (the run stops at the next row and its outputs so far
+/// are written, marked interrupted; writes finish), exit 130. A second signal, or one
+/// at any other time: remove this process's partial files (no destructor runs on a
+/// signal exit), say so, exit 130. Outputs already moved into place are complete; an
+/// output not yet written is not there at all.
 fn install_signal_cleanup() {
+    use std::sync::atomic::Ordering;
     let _ = ctrlc::set_handler(|| {
+        if DEFER.load(Ordering::SeqCst) && !INTERRUPTED.swap(true, Ordering::SeqCst) {
+            eprintln!("interrupt: finishing the current step and writing (again to quit at once)");
+            return;
+        }
         let dirs = PARTIAL_DIRS.lock().map(|d| d.clone()).unwrap_or_default();
         let removed = vvl::record::remove_own_partials(&dirs);
         eprintln!(

@@ -52,6 +52,7 @@ pub fn run(a: PredictArgs) -> anyhow::Result<u8> {
     bar.finish();
     let text = markdown(&points);
     // Both outputs from this run, even with another run writing the same ones.
+    let _writing = super::write_phase();
     let _lock = vvl::record::lock_outputs(&dests)?;
     if let Some(p) = &a.csv {
         write_atomic(p, csv(&points).as_bytes())?;

@@ -65,6 +65,9 @@ pub(super) fn outputs<'p>(
         .collect()
 }
 
+/// Seconds between progress lines on stderr when it is not a terminal.
+pub const PROGRESS_LINE_S: u64 = 5;
+
 pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     let mut sets = a.sets.clone();
     if a.allow_invalid_profile {
@@ -86,22 +89,53 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     );
     bar.set_style(
         ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:40}] {pos}/{len} ms simulated ({elapsed})",
+            "{spinner} {msg} [{bar:40}] {pos}/{len} ms simulated ({elapsed}, ETA {eta})",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_message(setup.name.clone());
-    let show = !a.quiet && std::io::stderr().is_terminal();
+    let terminal = std::io::stderr().is_terminal();
     let started = Instant::now();
     let mut shown = false;
+    let mut last_line = started;
+    // Ctrl-C (SIGINT, SIGTERM, SIGHUP) from here to the end of the run stops it at the
+    // next output row; the outputs of the rows so far are then written, marked
+    // `interrupted`.
+    super::run_phase(true);
     let output = run_scene(&scene, &mut |t| {
-        if show && !shown && started.elapsed() > Duration::from_secs(1) {
-            bar.set_draw_target(ProgressDrawTarget::stderr());
-            shown = true;
+        let now = Instant::now();
+        if !a.quiet && now.duration_since(started) > Duration::from_secs(1) {
+            if terminal {
+                if !shown {
+                    bar.set_draw_target(ProgressDrawTarget::stderr());
+                    shown = true;
+                }
+            } else if now.duration_since(last_line) >= Duration::from_secs(PROGRESS_LINE_S) {
+                // Not a terminal (a log, CI): a line every few seconds.
+                last_line = now;
+                let wall = now.duration_since(started).as_secs_f64();
+                let eta = wall * (setup.t_end - t).max(0.0) / t.max(1e-12);
+                eprintln!(
+                    "{}: {t:.3} of {} s simulated ({:.0} %), {wall:.0} s wall, ETA {eta:.0} s",
+                    setup.name,
+                    setup.t_end,
+                    100.0 * t / setup.t_end
+                );
+            }
         }
         bar.set_position((t * 1e3) as u64);
-    })?;
+        !super::interrupted()
+    });
+    // From the end of the simulation to the last write, a signal waits for the writes.
+    let writing = super::write_phase();
+    let output = output?;
     bar.finish_and_clear();
+    if output.interrupted {
+        eprintln!(
+            "interrupted at t = {} s: writing the outputs of the rows so far (status \"interrupted\")",
+            output.samples.last().map_or(0.0, |x| x.t)
+        );
+    }
     let summary = summarise_scene(&scene, &output);
     let json = serde_json::to_string_pretty(&summary).context("serialising the summary")? + "\n";
     // Outputs first, so that a diverged run still leaves complete files; all of them
@@ -159,6 +193,10 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     if let Some(d) = &output.divergence {
         eprintln!("error: {d}");
         return Ok(EXIT_RUNTIME);
+    }
+    drop(writing);
+    if output.interrupted {
+        return Ok(super::EXIT_INTERRUPTED);
     }
     if a.require_reached && !summary.verdict.pass {
         return Ok(EXIT_FAILED);

@@ -63,6 +63,7 @@ pub fn run(a: SensitivityArgs) -> anyhow::Result<u8> {
     )?;
     bar.finish();
     let text = markdown(&rows, a.delta);
+    let _writing = super::write_phase();
     match &a.out {
         Some(p) => write_atomic(p, text.as_bytes())?,
         None => outln!("{text}"),

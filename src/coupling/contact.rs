@@ -379,26 +379,29 @@ fn mechanism_limits(setup: &MechanismSetup, r: &StepReading) -> Option<Divergenc
 }
 
 /// Runs the setup with the contact load model. `progress` is called with the simulated
-/// time after each output row.
+/// time after each output row; when it returns false the run stops there (interrupted,
+/// every row up to then complete).
 pub fn run_contact(
     setup: &RunSetup,
     mech: &MechanismSetup,
     sprag: &Outline,
     map: &Arc<SupportMap>,
-    progress: &mut dyn FnMut(f64),
+    progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<RunOutput, MechanismError> {
     let (mut model, first, first_row) = Coupled::new(setup, mech, sprag, map)?;
     let n_steps = (setup.t_end / mech.rig.dt).round() as usize;
     let mut samples = vec![first];
     let mut rows = vec![first_row];
     let mut divergence = None;
+    let mut interrupted = false;
     for _ in 0..n_steps {
         let step = model.step();
         if let Some((s, row)) = step.row {
             samples.push(s);
             rows.push(row);
-            if step.stop.is_none() {
-                progress(model.t());
+            if step.stop.is_none() && !progress(model.t()) {
+                interrupted = true;
+                break;
             }
         }
         if step.stop.is_some() {
@@ -426,5 +429,6 @@ pub fn run_contact(
         rows,
         load_model: LoadModel::Contact,
         phase_seconds: Some(model.times),
+        interrupted,
     })
 }

@@ -376,6 +376,9 @@ pub struct RunOutput {
     pub load_model: LoadModel,
     /// Wall time per phase (contact runs; not part of any output file).
     pub phase_seconds: Option<PhaseSeconds>,
+    /// Set when the caller stopped the run early (its progress callback returned false,
+    /// e.g. on Ctrl-C): the rows up to then are complete.
+    pub interrupted: bool,
 }
 
 /// The first physical limit or law a row breaks: a chamber's absolute pressure more than

@@ -131,7 +131,7 @@ fn sample(sys: &Standalone, t: f64, y: &DVector<f64>, mode: Mode) -> Sample {
 
 /// Runs the setup with the table load `load`. `progress` is called with the simulated
 /// time after each output step.
-pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64)) -> RunOutput {
+pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> bool) -> RunOutput {
     let circuit = Circuit::new(setup.circuit.clone(), 2);
     let mut mode = setup.initial_mode;
     let mut sys = Standalone {
@@ -151,6 +151,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64)) ->
     let mut detector = EventDetector::new(setup);
     let mut divergence = None;
     let (mut t, mut k, mut next_cmd) = (0.0, 0usize, 0usize);
+    let mut interrupted = false;
     let dt = setup.output_step;
     let schedule: Vec<Command> = setup
         .schedule
@@ -203,7 +204,10 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64)) ->
                 detector.observe(setup, p, &s, &mut events);
             }
             samples.push(s);
-            progress(t);
+            if !progress(t) {
+                interrupted = true;
+                break;
+            }
         }
     }
     if let Some(d) = &divergence {
@@ -221,6 +225,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64)) ->
         rows: Vec::new(),
         load_model: LoadModel::Table,
         phase_seconds: None,
+        interrupted,
     }
 }
 

@@ -134,7 +134,8 @@ pub struct Summary {
     pub scene: String,
     /// Load model.
     pub load_model: &'static str,
-    /// `completed` or `diverged`.
+    /// `completed`, `diverged` (a diagnosed stop) or `interrupted` (stopped by the user;
+    /// the rows up to `t_end_s` are complete).
     pub status: &'static str,
     /// The divergence, if any.
     pub diagnosis: Option<Divergence>,
@@ -250,12 +251,14 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         .windows(2)
         .filter(|w| w[0].check_valve_open() && !w[1].check_valve_open())
         .count();
-    let verdict = Verdict::new(&switches, out.divergence.is_none());
+    let verdict = Verdict::new(&switches, out.divergence.is_none() && !out.interrupted);
     Summary {
         scene: setup.name.clone(),
         load_model: out.load_model.name(),
         status: if out.divergence.is_some() {
             "diverged"
+        } else if out.interrupted {
+            "interrupted"
         } else {
             "completed"
         },

@@ -26,7 +26,7 @@ pub fn scene(sets: &[&str]) -> Scene {
 pub fn simulate(sets: &[&str]) -> (Scene, RunOutput, Summary) {
     let sc = scene(sets);
     let table = sc.table.clone().expect("table load");
-    let out = run(&sc.setup, &table, &mut |_| {});
+    let out = run(&sc.setup, &table, &mut |_| true);
     let summary = summarise(&sc.setup, &out);
     (sc, out, summary)
 }
@@ -40,7 +40,7 @@ pub fn simulate_with_force(sets: &[&str], force_n: f64) -> (Scene, RunOutput, Su
         c.force_n.iter_mut().for_each(|f| *f = force_n);
         c.lift_m.iter_mut().for_each(|l| *l = 0.0);
     }
-    let out = run(&sc.setup, &table, &mut |_| {});
+    let out = run(&sc.setup, &table, &mut |_| true);
     let summary = summarise(&sc.setup, &out);
     (sc, out, summary)
 }
@@ -833,7 +833,7 @@ mod schedule_times {
                 .collect();
             schedule.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
             setup.schedule = schedule;
-            let out = run(&setup, sc.table.as_ref().unwrap(), &mut |_| {});
+            let out = run(&setup, sc.table.as_ref().unwrap(), &mut |_| true);
             prop_assert!(out.divergence.is_none(), "{:?} with {:?}", out.divergence, setup.schedule);
             let commands = out.events.iter().filter(|e| e.kind.name() == "mode_command").count();
             prop_assert_eq!(commands, setup.schedule.len());

@@ -195,7 +195,7 @@ fn reference_run() -> &'static (Scene, RunOutput, Summary) {
     static RUN: OnceLock<(Scene, RunOutput, Summary)> = OnceLock::new();
     RUN.get_or_init(|| {
         let scene = mechanism_scene(&[]);
-        let out = run_scene(&scene, &mut |_| {}).unwrap();
+        let out = run_scene(&scene, &mut |_| true).unwrap();
         let summary = summarise_scene(&scene, &out);
         (scene, out, summary)
     })
@@ -276,7 +276,7 @@ fn the_three_load_torque_estimates_agree_within_2_percent() {
 #[test]
 fn the_same_scene_gives_identical_csv_bytes() {
     let (scene, out, _) = reference_run();
-    let again = run_scene(scene, &mut |_| {}).unwrap();
+    let again = run_scene(scene, &mut |_| true).unwrap();
     assert!(
         run_csv(out) == run_csv(&again),
         "two runs of the reference mechanism differ"
@@ -289,7 +289,7 @@ fn coupled_response_converges_in_the_mechanical_step() {
     // half of it.
     let response = |dt: &str| {
         let scene = mechanism_scene(&["sim.t_end_s=0.6", &format!("mechanism.step_s={dt}")]);
-        let out = run_scene(&scene, &mut |_| {}).unwrap();
+        let out = run_scene(&scene, &mut |_| true).unwrap();
         summarise_scene(&scene, &out).switches[0]
             .response_s
             .unwrap()

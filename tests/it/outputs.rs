@@ -399,3 +399,51 @@ fn concurrent_runs_wait_for_each_others_writes() {
     assert!(dir.path().join("s.json").exists() && dir.path().join("r.csv").exists());
     absent_or_complete(dir.path());
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn ctrl_c_during_a_long_run_writes_complete_outputs_marked_interrupted() {
+    // The reference schedule with the contact load: about 5 s of wall time here.
+    let dir = tempdir();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_vvl"))
+        .current_dir(repo())
+        .args(["run", SCENE, "--out"])
+        .arg(dir.path().join("s.json"))
+        .arg("--csv")
+        .arg(dir.path().join("r.csv"))
+        .arg("--rrd")
+        .arg(dir.path().join("r.rrd"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    signal(&child, "-INT");
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted at t ="), "{stderr}");
+    assert!(partials(dir.path()).is_empty());
+    absent_or_complete(dir.path());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("s.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "interrupted");
+    assert_eq!(s["verdict"]["pass"], false);
+    let t_end = s["t_end_s"].as_f64().unwrap();
+    assert!(t_end > 0.0 && t_end < 6.1, "{t_end}");
+    // The CSV holds every row up to the summary's end, and not one more.
+    let csv = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
+    let last_t: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last_t, t_end);
+    if let Some(py) = crate::common::rerun_python() {
+        crate::common::rrd_verify(&py, &dir.path().join("r.rrd"));
+    }
+}

@@ -20,7 +20,7 @@ fn reference(sets: &[String]) -> Scene {
 
 fn run(sets: &[String]) -> (Scene, RunOutput, Summary) {
     let sc = reference(sets);
-    let out = run_scene(&sc, &mut |_| {}).unwrap();
+    let out = run_scene(&sc, &mut |_| true).unwrap();
     let s = summarise_scene(&sc, &out);
     (sc, out, s)
 }
