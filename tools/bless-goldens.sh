@@ -14,8 +14,6 @@ for p in profiles/*.json profiles/*.csv; do
   stem=$(basename "${p%.*}")
   # The check flags a profile is designed for (the same in tests/it/golden.rs).
   flags=()
-  case "$stem" in
-    mechanism_sprag) flags=(--shift-deg 180) ;;
-  esac
+  # (none today: a profile that needs a geometry states it in its `geometry` key)
   "${CARGO_TARGET_DIR:-target}/release/vvl" check "$p" "${flags[@]}" --expect "tests/golden/$stem.json" --bless >/dev/null || [ $? -eq 1 ]
 done

@@ -23,19 +23,27 @@ use super::{EXIT_FAILED, EXIT_OK, Pair};
 pub struct CheckArgs {
     /// Sprag cam profile: JSON (`outline_mm` or `facets`) or CSV (`x_mm,y_mm`).
     profile: PathBuf,
-    /// World direction of the shift axis (deg).
-    #[arg(long, default_value_t = 90.0, allow_negative_numbers = true)]
-    shift_deg: f64,
-    /// End stops LO,HI (deg).
-    #[arg(long, default_value = "0,105", allow_hyphen_values = true)]
-    swing_deg: Pair,
-    /// Middle lock angle (deg) [default: the reference actuator's port C angle, 52.5].
+    /// Take the geometry (shift direction, swing, middle angle, port C dead band) from
+    /// this scene; a flag below overrides one value of it.
+    #[arg(long, value_name = "SCENE")]
+    scene: Option<PathBuf>,
+    /// World direction of the shift axis (deg) [default: from --scene, else the
+    /// profile's `geometry`, else 90].
+    #[arg(long, allow_negative_numbers = true)]
+    shift_deg: Option<f64>,
+    /// End stops LO,HI (deg) [default: from --scene, else the profile's `geometry`, else
+    /// 0,105].
+    #[arg(long, allow_hyphen_values = true)]
+    swing_deg: Option<Pair>,
+    /// Middle lock angle (deg) [default: from --scene, else the profile's `geometry`,
+    /// else the reference actuator's port C angle, 52.5].
     #[arg(long, allow_negative_numbers = true)]
     middle_deg: Option<f64>,
     /// Required lock margin (mm).
     #[arg(long, default_value_t = DEFAULT_MIN_MARGIN_M * 1e3, allow_negative_numbers = true)]
     min_margin_mm: f64,
-    /// Half-width of the port-C dead band (deg) [default: the reference actuator's, 2.728].
+    /// Half-width of the port-C dead band (deg) [default: from --scene, else the
+    /// profile's `geometry`, else the default actuator's, 2.728].
     #[arg(long, allow_negative_numbers = true)]
     dead_band_deg: Option<f64>,
     /// Static friction coefficient μ at the retainer face (0: no friction).
@@ -74,25 +82,64 @@ pub struct CheckArgs {
     bless: bool,
 }
 
-pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
+/// Where the check's geometry comes from, in order: a flag, `--scene`, the profile's
+/// `geometry`, the defaults (90°, 0°…105°, the default actuator's port C).
+fn geometry(a: &CheckArgs, profile: &vvl::scene::Profile) -> anyhow::Result<CheckParams> {
     let port = PortCGeometry::reference();
-    let params = CheckParams {
-        shift: a.shift_deg.to_radians(),
-        swing: (a.swing_deg.0.to_radians(), a.swing_deg.1.to_radians()),
-        middle: a.middle_deg.map_or(port.center, f64::to_radians),
+    let mut p = CheckParams {
+        shift: 90f64.to_radians(),
+        swing: (0.0, 105f64.to_radians()),
+        middle: port.center,
+        dead_band: port.dead_band_half_width(),
+        ..CheckParams::default()
+    };
+    if let Some(g) = &profile.geometry {
+        p.shift = g.shift;
+        p.swing = g.swing;
+        p.middle = g.middle;
+        if let Some(d) = g.dead_band {
+            p.dead_band = d;
+        }
+    }
+    if let Some(path) = &a.scene {
+        // Only its geometry is taken: its own profile need not pass.
+        let scene = vvl::scene::load_scene(path, &["sim.allow_invalid_profile=true".to_string()])?;
+        let q = &scene.check.params;
+        p.shift = q.shift;
+        p.swing = q.swing;
+        p.middle = q.middle;
+        p.dead_band = q.dead_band;
+    }
+    if let Some(x) = a.shift_deg {
+        p.shift = x.to_radians();
+    }
+    if let Some(w) = a.swing_deg {
+        p.swing = (w.0.to_radians(), w.1.to_radians());
+    }
+    if let Some(x) = a.middle_deg {
+        p.middle = x.to_radians();
+    }
+    if let Some(x) = a.dead_band_deg {
+        p.dead_band = x.to_radians();
+    }
+    Ok(CheckParams {
         min_margin: a.min_margin_mm * 1e-3,
-        dead_band: a
-            .dead_band_deg
-            .map_or(port.dead_band_half_width(), f64::to_radians),
         friction: a.friction,
         step: a.step_deg.to_radians(),
         angle_tol: a.angle_tol_deg.to_radians(),
         min_facet_width: a.min_facet_mm * 1e-3,
-    };
+        ..p
+    })
+}
+
+pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
+    let profile = load_profile(&a.profile)?;
+    let params = geometry(&a, &profile)?;
     params.validate().map_err(vvl::Error::from)?;
-    // Every output checked before the check: the profile and a golden compared against
-    // are inputs (a golden being blessed is an output).
+    // Every output checked before the check: the profile, a scene and a golden compared
+    // against are inputs (a golden being blessed is an output).
     let mut inputs = vec![a.profile.clone()];
+    inputs.extend(a.scene.clone());
     let blessed = if a.bless { a.expect.clone() } else { None };
     if !a.bless {
         inputs.extend(a.expect.clone());
@@ -103,7 +150,6 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
         a.json,
     )?;
     let summary_to_stderr = dests.iter().any(is_stdout);
-    let profile = load_profile(&a.profile)?;
     let result = check(&profile.name, &profile.outline, &params).map_err(vvl::Error::from)?;
     let mut report = result.report.clone();
     if a.samples {

@@ -24,8 +24,8 @@ pub use lift_table::{load_lift_table, parse_lift_table};
 pub use mechanism_section::{MAX_POLYGON_VERTICES, output_contour_vertices};
 pub use overrides::apply_set;
 pub use profile::{
-    MAX_VERTICES, Profile, ProfileForm, load_profile, parse_csv, parse_profile, parse_profile_json,
-    parse_two_columns,
+    MAX_VERTICES, Profile, ProfileForm, ProfileGeometry, load_profile, parse_csv, parse_profile,
+    parse_profile_json, parse_two_columns,
 };
 pub use scene_file::{Scene, load_scene, scene_from_text};
 pub use sim_section::MAX_OUTPUT_ROWS;

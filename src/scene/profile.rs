@@ -7,6 +7,10 @@
 //!   [`crate::geometry::expand`] (quadratic Bézier flanks between facets);
 //! * CSV: rows `x_mm,y_mm`, an optional header that must be exactly `x_mm,y_mm`, blank
 //!   lines and `#` comments ignored; the name is the file stem.
+//!
+//! A JSON profile may carry the geometry it is drawn for, `"geometry": {"shift_deg",
+//! "swing_deg": [lo, hi], "middle_deg", "dead_band_deg"?}`, which `vvl check` uses
+//! unless a flag or `--scene` says otherwise.
 
 use std::path::Path;
 
@@ -40,6 +44,76 @@ pub struct Profile {
     pub outline: Outline,
     /// How it was given.
     pub form: ProfileForm,
+    /// The geometry the profile is drawn for, if the file states it.
+    pub geometry: Option<ProfileGeometry>,
+}
+
+/// The geometry a profile is drawn for (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileGeometry {
+    /// World direction of the shift axis.
+    pub shift: f64,
+    /// End stops.
+    pub swing: (f64, f64),
+    /// Middle lock angle.
+    pub middle: f64,
+    /// Half-width of port C's dead band, if stated.
+    pub dead_band: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawProfileGeometry {
+    shift_deg: f64,
+    swing_deg: [f64; 2],
+    middle_deg: f64,
+    #[serde(default)]
+    dead_band_deg: Option<f64>,
+}
+
+fn profile_geometry(file: &Path, g: &RawProfileGeometry) -> Result<ProfileGeometry> {
+    let angle = |key: &str, x: f64, lo: f64, hi: f64| {
+        if x.is_finite() && (lo..=hi).contains(&x) {
+            Ok(x.to_radians())
+        } else {
+            Err(Error::input(
+                file,
+                format!("geometry.{key}"),
+                format!(
+                    "{} is outside the allowed range [{lo}, {hi}]",
+                    super::json::short_number(x)
+                ),
+            ))
+        }
+    };
+    let shift = angle("shift_deg", g.shift_deg, -360.0, 360.0)?;
+    let lo = angle("swing_deg[0]", g.swing_deg[0], -360.0, 360.0)?;
+    let hi = angle("swing_deg[1]", g.swing_deg[1], -360.0, 360.0)?;
+    if hi <= lo {
+        return Err(Error::input(
+            file,
+            "geometry.swing_deg",
+            "the end stops must increase",
+        ));
+    }
+    let middle = angle("middle_deg", g.middle_deg, -360.0, 360.0)?;
+    if middle <= lo || middle >= hi {
+        return Err(Error::input(
+            file,
+            "geometry.middle_deg",
+            "must lie strictly between the end stops",
+        ));
+    }
+    let dead_band = match g.dead_band_deg {
+        Some(d) => Some(angle("dead_band_deg", d, 0.0, 45.0)?),
+        None => None,
+    };
+    Ok(ProfileGeometry {
+        shift,
+        swing: (lo, hi),
+        middle,
+        dead_band,
+    })
 }
 
 #[derive(Deserialize)]
@@ -54,6 +128,8 @@ struct RawProfile {
     facets: Option<Vec<RawFacet>>,
     #[serde(default)]
     flank_segments: Option<usize>,
+    #[serde(default)]
+    geometry: Option<RawProfileGeometry>,
 }
 
 #[derive(Deserialize)]
@@ -98,6 +174,7 @@ pub fn parse_profile(path: &Path, text: &str) -> Result<Profile> {
             description: None,
             outline,
             form: ProfileForm::Outline,
+            geometry: None,
         });
     }
     parse_profile_json(path, text)
@@ -109,6 +186,10 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
     if raw.name.trim().is_empty() {
         return Err(Error::input(file, "name", "must not be empty"));
     }
+    let geometry = match &raw.geometry {
+        Some(g) => Some(profile_geometry(file, g)?),
+        None => None,
+    };
     match (raw.outline_mm, raw.facets) {
         (Some(_), Some(_)) => Err(Error::input(
             file,
@@ -164,6 +245,7 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
                 description: raw.description,
                 outline,
                 form: ProfileForm::Outline,
+                geometry,
             })
         }
         (None, Some(facets)) => {
@@ -211,6 +293,7 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
                 description: raw.description,
                 outline,
                 form: ProfileForm::Facets(fs),
+                geometry,
             })
         }
     }

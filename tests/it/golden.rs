@@ -24,8 +24,8 @@ fn sprag_profiles() -> Vec<std::path::PathBuf> {
 /// The check flags a profile is designed for (the same in tools/bless-goldens.sh).
 pub fn profile_flags(stem: &str) -> &'static [&'static str] {
     match stem {
-        // The reference mechanism's sprag cam: retainer on the −x side.
-        "mechanism_sprag" => &["--shift-deg", "180"],
+        // Every profile states the geometry it needs in its file (mechanism_sprag:
+        // shift 180°, its `geometry` key).
         _ => &[],
     }
 }
@@ -128,4 +128,38 @@ fn outline_and_facet_forms_of_the_reference_agree() {
         .map(|d| d.path.clone())
         .collect();
     assert_eq!(d, ["profile"]);
+}
+
+#[test]
+fn a_profile_carries_its_geometry_and_a_scene_or_a_flag_overrides_it() {
+    let report = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["check", "profiles/mechanism_sprag.json", "--json"];
+        args.extend_from_slice(extra);
+        let r = vvl(args);
+        assert!(r.code == 0 || r.code == 1, "{}", r.stderr);
+        serde_json::from_str(&r.stdout).unwrap()
+    };
+    // No flags: the profile's own geometry (shift 180°), and it passes.
+    let own = report(&[]);
+    assert_eq!(own["shift_deg"], 180.0);
+    assert_eq!(own["valid"], true, "{own}");
+    // --scene: the scene's geometry and its port C dead band (±0.30°, not the default
+    // actuator's ±2.73°).
+    let scene = report(&["--scene", "scenes/reference.json"]);
+    let band = scene["dead_band_deg"].as_f64().unwrap();
+    assert!((band - 0.3001).abs() < 1e-3, "{band}");
+    assert_eq!(scene["valid"], true);
+    // A flag overrides both.
+    let flag = report(&["--scene", "scenes/reference.json", "--shift-deg", "90"]);
+    assert_eq!(flag["shift_deg"], 90.0);
+    assert_eq!(flag["valid"], false);
+    // A bad geometry is an input error at its key.
+    let dir = crate::common::tempdir();
+    let text = std::fs::read_to_string(repo().join("profiles/mechanism_sprag.json"))
+        .unwrap()
+        .replace("\"middle_deg\": 52.5", "\"middle_deg\": 150.0");
+    let bad = crate::common::write(dir.path(), "bad_geometry.json", &text);
+    let r = vvl(["check".as_ref(), bad.as_os_str()]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("geometry.middle_deg"), "{}", r.stderr);
 }
