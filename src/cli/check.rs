@@ -246,15 +246,16 @@ fn print_summary(o: &mut dyn std::io::Write, r: &CheckReport, from_facets: bool)
         let _ = writeln!(
             o,
             "  θ = {:9.4}°  retainer {:8.4} mm  margin {:7.4} mm  width {:7.4} mm  basin {:8.3}°…{:8.3}°{}{}",
-            l.theta_deg,
-            l.retainer_mm,
-            l.margin_mm,
-            l.facet_width_mm,
-            l.basin_deg[0],
-            l.basin_deg[1],
+            super::nz(l.theta_deg, 4),
+            super::nz(l.retainer_mm, 4),
+            super::nz(l.margin_mm, 4),
+            super::nz(l.facet_width_mm, 4),
+            super::nz(l.basin_deg[0], 3),
+            super::nz(l.basin_deg[1], 3),
             l.friction_hold_deg.map_or(String::new(), |h| format!(
                 "  friction hold {:.3}°…{:.3}°",
-                h[0], h[1]
+                super::nz(h[0], 3),
+                super::nz(h[1], 3)
             )),
             l.target
                 .map_or("  (unexpected)".to_string(), |t| format!("  ({t})"))

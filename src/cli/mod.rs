@@ -176,6 +176,13 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// `x` for printing with `decimals` decimals, with a value that rounds to zero made +0
+/// (so that text outputs never show `-0.00`).
+pub(crate) fn nz(x: f64, decimals: i32) -> f64 {
+    let m = 10f64.powi(decimals);
+    if (x * m).round() == 0.0 { 0.0 } else { x }
+}
+
 /// A pair of numbers `A,B` on the command line.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pair(pub f64, pub f64);

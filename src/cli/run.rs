@@ -231,10 +231,10 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
             w.from,
             w.to,
             resp,
-            w.final_deg,
-            w.target_deg,
+            super::nz(w.final_deg, 2),
+            super::nz(w.target_deg, 1),
             lift,
-            w.max_setback_deg,
+            super::nz(w.max_setback_deg, 2),
             w.open_events,
             w.valve_closed_windows,
             match w.finished_with_valve_closed {
@@ -282,7 +282,10 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
     writeln!(
         o,
         "  peak pressure {:.3} MPa, min {:.4} MPa, cavitation {:.4} s, check valve closures {}",
-        s.peak_pressure_mpa, s.min_pressure_mpa, s.cavitation_s, s.check_valve_closures
+        super::nz(s.peak_pressure_mpa, 3),
+        super::nz(s.min_pressure_mpa, 4),
+        super::nz(s.cavitation_s, 4),
+        s.check_valve_closures
     )?;
     writeln!(
         o,
