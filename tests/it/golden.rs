@@ -89,7 +89,74 @@ fn a_changed_profile_is_caught_with_every_difference_listed() {
     ]);
     assert_eq!(r.code, 1);
     assert!(r.stderr.contains("difference(s)"), "{}", r.stderr);
-    assert!(r.stderr.contains("locks[1].retainer_mm"), "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("locks[middle].retainer_mm: 9 → 9.01 (Δ +0.01 mm)"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn a_moved_facet_is_named_by_its_lock_and_check_with_delta_and_unit_first() {
+    // The middle facet 0.3 mm nearer its edge, and the profile renamed: the first lines
+    // name the middle lock and its margin check, with the delta and the unit.
+    let dir = tempdir();
+    let text = std::fs::read_to_string(repo().join("profiles/reference_sprag.json")).unwrap();
+    let renamed = text.replacen("\"name\": \"reference_sprag\"", "\"name\": \"renamed\"", 1);
+    // The middle facet's end towards lower lift, −1.0 mm → −0.7 mm: its margin 1 → 0.7.
+    let at = renamed.find("\"label\": \"middle\"").expect("middle facet");
+    let (before, after) = renamed.split_at(at);
+    let changed = format!(
+        "{before}{}",
+        after.replacen("\"x_lo_mm\": -1.0", "\"x_lo_mm\": -0.7", 1)
+    );
+    assert_ne!(changed, renamed);
+    let p = write(dir.path(), "moved.json", &changed);
+    let golden = repo().join("tests/golden/reference_sprag.json");
+    let r = vvl([
+        "check".as_ref(),
+        p.as_os_str(),
+        "--expect".as_ref(),
+        golden.as_os_str(),
+    ]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    let lines: Vec<&str> = r.stderr.lines().collect();
+    assert!(
+        !r.stderr.contains("profile:"),
+        "the name is not compared: {}",
+        r.stderr
+    );
+    let first = lines[1..lines.len().min(4)].join("\n");
+    assert!(
+        first.contains("checks[margin_at_middle_mm].value: 1 → 0.7 (Δ -0.3 mm)"),
+        "{}",
+        r.stderr
+    );
+    assert!(
+        r.stderr
+            .contains("locks[middle].margin_mm: 1 → 0.7 (Δ -0.3 mm)"),
+        "{}",
+        r.stderr
+    );
+    // A geometry parameter that differs comes first, as the likely cause.
+    let r = vvl([
+        "check".as_ref(),
+        "profiles/reference_sprag.json".as_ref(),
+        "--expect".as_ref(),
+        golden.as_os_str(),
+        "--shift-deg".as_ref(),
+        "91".as_ref(),
+    ]);
+    assert_eq!(r.code, 1);
+    let second = r.stderr.lines().nth(1).unwrap_or("");
+    assert!(
+        second
+            .trim_start()
+            .starts_with("shift_deg: 90 → 91 (Δ +1 deg)"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]
@@ -127,7 +194,8 @@ fn outline_and_facet_forms_of_the_reference_agree() {
         .iter()
         .map(|d| d.path.clone())
         .collect();
-    assert_eq!(d, ["profile"]);
+    // The names differ, and names are not compared.
+    assert!(d.is_empty(), "{d:?}");
 }
 
 #[test]
