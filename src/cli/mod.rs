@@ -22,6 +22,7 @@ macro_rules! out {
 
 mod calibrate;
 mod check;
+mod diff;
 mod expand;
 mod predict;
 mod progress;
@@ -64,9 +65,10 @@ enum Command {
     Sensitivity(sensitivity::SensitivityArgs),
     /// The model's predictions: each single step's response against supply pressure, clearance, oil temperature, engine speed, air and friction, one at a time.
     Predict(predict::PredictArgs),
+    /// Compare two run summaries (JSON) or two run CSVs by name, with deltas, within a tolerance; exit 1 on a difference.
+    Diff(diff::DiffArgs),
 }
 
-/// Parses the command line, runs it and maps the outcome to an exit code.
 /// The directories that can hold this process's partial files, for the signal handler
 /// (the binary's only global state: a signal handler has no other way to reach them).
 static PARTIAL_DIRS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
@@ -149,6 +151,7 @@ fn install_signal_cleanup() {
     });
 }
 
+/// Parses the command line, runs it and maps the outcome to an exit code.
 pub fn main() -> ExitCode {
     install_signal_cleanup();
     let cli = Cli::parse();
@@ -159,6 +162,7 @@ pub fn main() -> ExitCode {
         Command::Calibrate(args) => calibrate::run(args),
         Command::Sensitivity(args) => sensitivity::run(args),
         Command::Predict(args) => predict::run(args),
+        Command::Diff(args) => diff::run(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

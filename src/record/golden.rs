@@ -108,10 +108,48 @@ fn tol_for(key: &str) -> Option<f64> {
     }
 }
 
+/// How numbers are compared and which keys are skipped.
+#[derive(Debug, Clone, Copy)]
+struct Rules<'a> {
+    /// Relative tolerance of numbers without a unit tolerance.
+    rel: f64,
+    /// Absolute tolerance of every number, replacing the unit tolerances (`vvl diff`).
+    abs: Option<f64>,
+    /// Keys skipped wherever they are.
+    skip: &'a [&'a str],
+}
+
 /// Lists every difference between `expected` and `actual`, the likely cause first.
 pub fn compare(expected: &Value, actual: &Value) -> Vec<Difference> {
+    let rules = Rules {
+        rel: OTHER_REL_TOL,
+        abs: None,
+        skip: &NOT_COMPARED,
+    };
+    ordered(expected, actual, &rules)
+}
+
+/// [`compare`] with one tolerance for every number — equal when `|a − b| ≤ abs + rel ·
+/// max(|a|, |b|)` — and `skip` keys left out besides the free text (`vvl diff`).
+pub fn compare_within(
+    expected: &Value,
+    actual: &Value,
+    rel: f64,
+    abs: f64,
+    skip: &[&str],
+) -> Vec<Difference> {
+    let all: Vec<&str> = NOT_COMPARED.iter().chain(skip).copied().collect();
+    let rules = Rules {
+        rel,
+        abs: Some(abs),
+        skip: &all,
+    };
+    ordered(expected, actual, &rules)
+}
+
+fn ordered(expected: &Value, actual: &Value, rules: &Rules) -> Vec<Difference> {
     let mut out = Vec::new();
-    walk(expected, actual, "", None, None, &mut out);
+    walk(expected, actual, "", None, None, rules, &mut out);
     // Stable: causes first, then in path order as walked.
     out.sort_by_key(|d| {
         let top = d.path.split(['.', '[', ' ']).next().unwrap_or("");
@@ -157,6 +195,7 @@ fn walk(
     path: &str,
     tol: Option<f64>,
     unit: Option<&'static str>,
+    rules: &Rules,
     out: &mut Vec<Difference>,
 ) {
     let here = || {
@@ -173,7 +212,7 @@ fn walk(
             keys.sort();
             keys.dedup();
             for k in keys {
-                if NOT_COMPARED.contains(&k.as_str()) {
+                if rules.skip.contains(&k.as_str()) {
                     continue;
                 }
                 let p = if path.is_empty() {
@@ -198,7 +237,7 @@ fn walk(
                                 None
                             })
                             .or(unit);
-                        walk(x, y, &p, t, u, out)
+                        walk(x, y, &p, t, u, rules, out)
                     }
                     (x, y) => out.push(Difference {
                         path: p,
@@ -214,7 +253,7 @@ fn walk(
             (Some(ne), Some(na)) => {
                 for (n, x) in ne.iter().zip(xe) {
                     match na.iter().position(|m| m == n) {
-                        Some(j) => walk(x, &xa[j], &format!("{path}[{n}]"), tol, unit, out),
+                        Some(j) => walk(x, &xa[j], &format!("{path}[{n}]"), tol, unit, rules, out),
                         None => out.push(Difference {
                             path: format!("{path}[{n}]"),
                             expected: "present".into(),
@@ -245,7 +284,7 @@ fn walk(
                     });
                 }
                 for (i, (x, y)) in xe.iter().zip(xa).enumerate() {
-                    walk(x, y, &format!("{path}[{i}]"), tol, unit, out);
+                    walk(x, y, &format!("{path}[{i}]"), tol, unit, rules, out);
                 }
             }
         },
@@ -254,10 +293,13 @@ fn walk(
                 ne.as_f64().unwrap_or(f64::NAN),
                 na.as_f64().unwrap_or(f64::NAN),
             );
-            let ok = match tol {
-                Some(t) => (x - y).abs() <= t,
-                None => (x - y).abs() <= OTHER_REL_TOL * x.abs().max(y.abs()).max(1e-300) || x == y,
-            };
+            let scale = x.abs().max(y.abs());
+            let ok = x == y
+                || match (rules.abs, tol) {
+                    (Some(abs), _) => (x - y).abs() <= abs + rules.rel * scale,
+                    (None, Some(t)) => (x - y).abs() <= t,
+                    (None, None) => (x - y).abs() <= rules.rel * scale.max(1e-300),
+                };
             if !ok {
                 out.push(Difference {
                     path: here(),

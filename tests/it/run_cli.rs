@@ -1017,3 +1017,69 @@ fn the_summarys_effective_scene_reproduces_the_run() {
         .clone();
     assert_eq!(profile_a["sha256"], profile_b["sha256"]);
 }
+
+#[test]
+fn vvl_diff_of_a_run_against_itself_is_empty_and_names_the_switches_that_moved() {
+    let dir = tempdir();
+    let run_at = |p: &str| {
+        let (json, csv) = (
+            dir.path().join(format!("{p}.json")),
+            dir.path().join(format!("{p}.csv")),
+        );
+        let r = run_args(&[
+            "--set",
+            "sim.t_end_s=1.4",
+            "--set",
+            &format!("hydraulics.supply_pressure_mpa={p}"),
+            "--out",
+            json.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        (json, csv)
+    };
+    let (a, a_csv) = run_at("0.2");
+    let (b, b_csv) = run_at("0.15");
+    let same = vvl(["diff", a.to_str().unwrap(), a.to_str().unwrap()]);
+    assert_eq!(same.code, 0, "{}", same.stdout);
+    assert!(same.stdout.contains("no differences"));
+    let same = vvl(["diff", a_csv.to_str().unwrap(), a_csv.to_str().unwrap()]);
+    assert_eq!(same.code, 0, "{}", same.stdout);
+    let moved = vvl(["diff", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert_eq!(moved.code, 1, "{}", moved.stderr);
+    assert!(
+        moved
+            .stdout
+            .contains("switches[low→middle at 0.1 s].response_s:")
+            && moved.stdout.contains(" s)"),
+        "{}",
+        moved.stdout
+    );
+    // The provenance (overrides differ) and the event list are not compared.
+    assert!(
+        !moved.stdout.contains("provenance")
+            && !moved
+                .stdout
+                .lines()
+                .any(|l| l.trim_start().starts_with("events")),
+        "{}",
+        moved.stdout
+    );
+    let moved = vvl(["diff", a_csv.to_str().unwrap(), b_csv.to_str().unwrap()]);
+    assert_eq!(moved.code, 1);
+    assert!(
+        moved.stdout.contains("column swing_deg:"),
+        "{}",
+        moved.stdout
+    );
+    // Within a huge tolerance no number differs; what is left are flags and text.
+    let loose = vvl([
+        "diff",
+        "--atol",
+        "1e9",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+    ]);
+    assert!(!loose.stdout.contains("(Δ"), "{}", loose.stdout);
+}
