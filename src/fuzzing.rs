@@ -1,7 +1,8 @@
 //! The entry points of the fuzz targets (`fuzz/`, run by `tools/fuzz.sh`) and of the
 //! corpus-replay test: each takes arbitrary bytes, feeds them to one parser or geometry
 //! entry point and returns whether the input was accepted. None of them may panic,
-//! whatever the bytes; a rejected input must come back as an error naming the file.
+//! whatever the bytes; a rejected input must come back as an input error naming the
+//! file it is about (the scene, or a file it names).
 
 use std::path::Path;
 
@@ -17,16 +18,21 @@ fn text(bytes: &[u8]) -> Option<&str> {
     std::str::from_utf8(bytes).ok()
 }
 
-/// Named errors only: every error message names the file it is about.
-fn named(file: &Path, r: crate::Result<()>) -> bool {
+/// Input errors only: whatever the bytes, a rejection is an input error (bad content,
+/// a file that cannot be read, a bad parameter), which names the file it is about and
+/// the place in it — never an output, recording or internal error, never a panic.
+fn named(_file: &Path, r: crate::Result<()>) -> bool {
     match r {
         Ok(()) => true,
         Err(e) => {
+            assert!(e.is_bad_input(), "not an input error: {e}");
             let m = e.to_string();
-            assert!(
-                m.contains(&*file.to_string_lossy()) || matches!(e, crate::Error::Param(_)),
-                "an error that does not name its file: {m}"
-            );
+            let names_a_file = match &e {
+                crate::Error::Input { file, .. } => m.contains(&*file.to_string_lossy()),
+                crate::Error::Read { path, .. } => m.contains(&*path.to_string_lossy()),
+                _ => true,
+            };
+            assert!(names_a_file, "an error that does not name its file: {m}");
             false
         }
     }
