@@ -12,7 +12,7 @@ for p in profiles/*.json profiles/*.csv; do
     *.csv) head -1 "$p" | grep -q '^x_mm,y_mm' || continue ;;
   esac
   stem=$(basename "${p%.*}")
-  # The check flags a profile is designed for (the same in tests/it/golden.rs).
+  # The check flags a profile needs.
   flags=()
   # (none today: a profile that needs a geometry states it in its `geometry` key)
   "${CARGO_TARGET_DIR:-target}/release/vvl" check "$p" "${flags[@]}" --expect "tests/golden/$stem.json" --bless >/dev/null || [ $? -eq 1 ]

@@ -21,15 +21,6 @@ fn sprag_profiles() -> Vec<std::path::PathBuf> {
     v
 }
 
-/// The check flags a profile is designed for (the same in tools/bless-goldens.sh).
-pub fn profile_flags(stem: &str) -> &'static [&'static str] {
-    match stem {
-        // Every profile states the geometry it needs in its file (mechanism_sprag:
-        // shift 180°, its `geometry` key).
-        _ => &[],
-    }
-}
-
 #[test]
 fn every_profile_matches_its_golden() {
     let profiles = sprag_profiles();
@@ -38,13 +29,13 @@ fn every_profile_matches_its_golden() {
         let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
         let golden = repo().join("tests/golden").join(format!("{stem}.json"));
         assert!(golden.exists(), "no golden for {}", p.display());
-        let mut args: Vec<&std::ffi::OsStr> = vec![
+        // No flags: a profile that needs a geometry states it in its file.
+        let args: Vec<&std::ffi::OsStr> = vec![
             "check".as_ref(),
             p.as_os_str(),
             "--expect".as_ref(),
             golden.as_os_str(),
         ];
-        args.extend(profile_flags(&stem).iter().map(std::ffi::OsStr::new));
         let r = vvl(args);
         assert!(r.stderr.contains("no differences"), "{stem}: {}", r.stderr);
         let expected = if stem.starts_with("flawed") { 1 } else { 0 };
