@@ -27,6 +27,7 @@ mod expand;
 mod predict;
 mod progress;
 mod run;
+mod schema;
 mod sensitivity;
 
 use std::path::PathBuf;
@@ -67,6 +68,8 @@ enum Command {
     Predict(predict::PredictArgs),
     /// Compare two run summaries (JSON) or two run CSVs by name, with deltas, within a tolerance; exit 1 on a difference.
     Diff(diff::DiffArgs),
+    /// Print the JSON Schema of scene or profile files (for editors that complete and check JSON).
+    Schema(schema::SchemaArgs),
 }
 
 /// The directories that can hold this process's partial files, for the signal handler
@@ -163,6 +166,7 @@ pub fn main() -> ExitCode {
         Command::Sensitivity(args) => sensitivity::run(args),
         Command::Predict(args) => predict::run(args),
         Command::Diff(args) => diff::run(args),
+        Command::Schema(args) => schema::run(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

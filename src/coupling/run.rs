@@ -32,7 +32,9 @@ impl Crank {
 }
 
 /// The load model of a run (`load.model`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum LoadModel {
     /// `T = F(t)·x(θ)` from the table (the paper's model).

@@ -87,7 +87,9 @@ pub fn difference_jacobian<S: OdeSystem + ?Sized>(
 }
 
 /// The DIRK method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     /// Kennedy & Carpenter ESDIRK3(2)4L[2]SA.

@@ -9,7 +9,7 @@ use crate::coupling::Command;
 use crate::error::Result;
 use crate::hydraulics::Mode;
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawControl {
     pub initial_mode: Mode,
@@ -18,7 +18,7 @@ pub(super) struct RawControl {
     schedule: Vec<RawCommand>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawCommand {
     t_s: f64,

@@ -11,7 +11,7 @@ use serde::Deserialize;
 use super::validate::Validator;
 use crate::error::Result;
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawGeometry {
     shift_deg: f64,
@@ -19,7 +19,7 @@ pub(super) struct RawGeometry {
     middle_deg: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawEngine {
     crank_speed_rpm: f64,

@@ -12,7 +12,7 @@ use crate::hydraulics::{
     RotorDynamics, RotorGeometry,
 };
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawHydraulics {
     supply_pressure_mpa: f64,
@@ -33,7 +33,7 @@ pub(super) struct RawHydraulics {
     cavitation_band_kpa: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawOil {
     density_kg_m3: f64,
@@ -47,7 +47,7 @@ struct RawOil {
     atmospheric_pressure_kpa: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawRotor {
     outer_radius_mm: f64,
@@ -65,7 +65,7 @@ struct RawRotor {
     stop_damping_nm_s_per_rad: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawPortC {
     radius_mm: f64,
@@ -73,7 +73,7 @@ struct RawPortC {
     vane_width_mm: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawValve {
     supply_orifice_diameter_mm: f64,
@@ -81,14 +81,14 @@ struct RawValve {
     time_constant_ms: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawOrifice {
     discharge_coefficient: f64,
     critical_reynolds: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawCheckValve {
     diameter_mm: f64,
@@ -99,7 +99,7 @@ struct RawCheckValve {
     time_constant_ms: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawConduit {
     diameter_mm: f64,
@@ -107,7 +107,7 @@ struct RawConduit {
     inertance: bool,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawLines {
     p: f64,

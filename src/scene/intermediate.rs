@@ -20,7 +20,7 @@ use super::lift_table::load_lift_table;
 use crate::error::{Error, Result};
 use crate::mechanism::LiftTable;
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawIntermediate {
     name: String,
@@ -30,14 +30,14 @@ struct RawIntermediate {
     output_contour: RawOutput,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawFace {
     normal_deg: f64,
     offset_mm: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawOutput {
     base_radius_mm: f64,

@@ -17,7 +17,7 @@ use super::profile::parse_two_columns;
 use crate::error::{Error, Result};
 use crate::mechanism::{LiftTable, LobeError};
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawTable {
     name: String,

@@ -17,7 +17,7 @@ use crate::geometry::{CheckResult, Outline, SupportMap};
 use crate::hydraulics::RotorDynamics;
 use crate::mechanism::{MechanismSetup, Pair, lock_cycle};
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLoad {
     pub model: LoadModel,

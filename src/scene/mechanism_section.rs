@@ -89,7 +89,7 @@ pub fn output_contour_vertices(lo: f64, hi: f64, fine_deg: f64, coarse_deg: f64)
     (hi - lo) / fine_deg + (360.0 - (hi - lo)).max(0.0) / coarse_deg + 2.0
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawMechanism {
     lobe_table: String,
@@ -116,7 +116,7 @@ pub(super) struct RawMechanism {
     lock_patch_tolerance_um: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawReturnSpring {
     seat_mm: [f64; 2],
@@ -125,14 +125,14 @@ struct RawReturnSpring {
     rate_n_per_mm: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawValveSpring {
     preload_n: f64,
     rate_n_per_mm: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawPolygons {
     lobe_vertices: usize,
@@ -141,7 +141,7 @@ struct RawPolygons {
     output_range_deg: [f64; 2],
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawContact {
     natural_frequency_hz: f64,

@@ -25,8 +25,8 @@ pub use mechanism_section::{MAX_POLYGON_VERTICES, output_contour_vertices};
 pub use overrides::apply_set;
 pub use profile::{
     MAX_VERTICES, Profile, ProfileForm, ProfileGeometry, load_profile, parse_csv, parse_profile,
-    parse_profile_json, parse_two_columns,
+    parse_profile_json, parse_two_columns, profile_schema,
 };
-pub use scene_file::{Scene, load_scene, scene_from_text};
+pub use scene_file::{Scene, load_scene, scene_from_text, scene_schema};
 pub use sim_section::MAX_OUTPUT_ROWS;
 pub use work::{WorkEstimate, WorkLimits};

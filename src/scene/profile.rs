@@ -61,7 +61,7 @@ pub struct ProfileGeometry {
     pub dead_band: Option<f64>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawProfileGeometry {
     shift_deg: f64,
@@ -116,7 +116,7 @@ fn profile_geometry(file: &Path, g: &RawProfileGeometry) -> Result<ProfileGeomet
     })
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawProfile {
     name: String,
@@ -132,7 +132,7 @@ struct RawProfile {
     geometry: Option<RawProfileGeometry>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawFacet {
     normal_deg: f64,
@@ -142,6 +142,12 @@ struct RawFacet {
     #[serde(default)]
     #[allow(dead_code)]
     label: Option<String>,
+}
+
+/// The JSON Schema (draft 2020-12) of JSON profile files, generated from the parser's
+/// own types (structure only: convexity and the facets' geometry are the parser's).
+pub fn profile_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(RawProfile)).unwrap_or(serde_json::Value::Null)
 }
 
 /// Loads a profile file (`.csv` as CSV, anything else as JSON).

@@ -39,7 +39,7 @@ use crate::error::Result;
 use crate::geometry::{CheckParams, CheckResult, check};
 use crate::mechanism::MechanismSetup;
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawScene {
     name: String,
@@ -91,6 +91,13 @@ pub struct Scene {
     pub work: WorkEstimate,
     /// The `--set` overrides as given.
     pub overrides: Vec<String>,
+}
+
+/// The JSON Schema (draft 2020-12) of scene files, generated from the parser's own
+/// types: the keys, their types, which are required, no others. Ranges and the checks
+/// between sections are the validator's (an error names them), not the schema's.
+pub fn scene_schema() -> Value {
+    serde_json::to_value(schemars::schema_for!(RawScene)).unwrap_or(Value::Null)
 }
 
 /// The keys of a scene that name files (relative to the scene's directory).

@@ -11,7 +11,7 @@ use crate::hydraulics::{Dirk, Method};
 /// Most output rows a scene may ask for.
 pub const MAX_OUTPUT_ROWS: f64 = 1e8;
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawSim {
     method: Method,

@@ -14,4 +14,5 @@ mod outputs;
 mod paper;
 mod recording;
 mod run_cli;
+mod schema;
 mod screenshot;
