@@ -7,21 +7,13 @@
 use std::path::Path;
 
 use crate::geometry::{CheckParams, Outline, check};
+use crate::scene::json::decode;
 use crate::scene::{parse_csv, parse_lift_table, parse_profile, scene_from_text};
-
-/// Bytes as the text of a file: the same decoding as [`crate::scene::json::read_input`]
-/// (UTF-8, no byte-order mark).
-fn text(bytes: &[u8]) -> Option<&str> {
-    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
-        return None;
-    }
-    std::str::from_utf8(bytes).ok()
-}
 
 /// Input errors only: whatever the bytes, a rejection is an input error (bad content,
 /// a file that cannot be read, a bad parameter), which names the file it is about and
 /// the place in it — never an output, recording or internal error, never a panic.
-fn named(_file: &Path, r: crate::Result<()>) -> bool {
+fn accepted(r: crate::Result<()>) -> bool {
     match r {
         Ok(()) => true,
         Err(e) => {
@@ -42,21 +34,20 @@ fn named(_file: &Path, r: crate::Result<()>) -> bool {
 /// `scenes/fuzz.json` in `repo` (so that its relative profile paths resolve); the run
 /// itself is not started.
 pub fn scene(repo: &Path, bytes: &[u8]) -> bool {
-    let Some(t) = text(bytes) else { return false };
     let file = repo.join("scenes/fuzz.json");
-    named(&file, scene_from_text(&file, t, &[]).map(|_| ()))
+    accepted(
+        decode(&file, bytes.to_vec()).and_then(|t| scene_from_text(&file, &t, &[]).map(|_| ())),
+    )
 }
 
 /// A sprag profile's JSON text, parsed and checked with the default check parameters.
 pub fn profile(bytes: &[u8]) -> bool {
-    let Some(t) = text(bytes) else { return false };
     let file = Path::new("fuzz.json");
-    named(
-        file,
-        parse_profile(file, t).map(|p| {
+    accepted(decode(file, bytes.to_vec()).and_then(|t| {
+        parse_profile(file, &t).map(|p| {
             let _ = check(&p.name, &p.outline, &CheckParams::default());
-        }),
-    )
+        })
+    }))
 }
 
 /// A lift table's text, as CSV (first byte even) or JSON (odd), interpolated at a few
@@ -65,15 +56,13 @@ pub fn lift_table(bytes: &[u8]) -> bool {
     let Some((&first, rest)) = bytes.split_first() else {
         return false;
     };
-    let Some(t) = text(rest) else { return false };
     let file = Path::new(if first % 2 == 0 {
         "fuzz.csv"
     } else {
         "fuzz.json"
     });
-    named(
-        file,
-        parse_lift_table(file, t, "cam_deg").map(|table| {
+    accepted(decode(file, rest.to_vec()).and_then(|t| {
+        parse_lift_table(file, &t, "cam_deg").map(|table| {
             for i in 0..8 {
                 let (l, dl, ddl) = table.eval(i as f64 * 0.9);
                 assert!(
@@ -81,23 +70,20 @@ pub fn lift_table(bytes: &[u8]) -> bool {
                     "spline not finite"
                 );
             }
-        }),
-    )
+        })
+    }))
 }
 
 /// An outline's CSV text (`x_mm,y_mm` rows): the outline built and the self-lock check
 /// run with the default parameters.
 pub fn outline(bytes: &[u8]) -> bool {
-    let Some(t) = text(bytes) else { return false };
     let file = Path::new("fuzz.csv");
-    named(
-        file,
-        parse_csv(file, t).and_then(|rows| {
-            let points: Vec<_> = rows.iter().map(|r| r.0).collect();
-            let outline = Outline::new(&points, true)
-                .map_err(|e| crate::Error::input(file, "outline", e.to_string()))?;
-            let _ = check("fuzz", &outline, &CheckParams::default());
-            Ok(())
-        }),
-    )
+    accepted(decode(file, bytes.to_vec()).and_then(|t| {
+        let rows = parse_csv(file, &t)?;
+        let points: Vec<_> = rows.iter().map(|r| r.0).collect();
+        let outline = Outline::new(&points, true)
+            .map_err(|e| crate::Error::input(file, "outline", e.to_string()))?;
+        let _ = check("fuzz", &outline, &CheckParams::default());
+        Ok(())
+    }))
 }

@@ -74,8 +74,9 @@ pub fn read_input(path: &Path) -> Result<String> {
     decode(path, bytes)
 }
 
-/// UTF-8 text from the bytes of `path`, naming a byte-order mark or a bad byte.
-fn decode(path: &Path, bytes: Vec<u8>) -> Result<String> {
+/// UTF-8 text from the bytes of `path`, naming a byte-order mark or a bad byte (the
+/// decoding of [`read_input`], also used by the fuzz targets).
+pub(crate) fn decode(path: &Path, bytes: Vec<u8>) -> Result<String> {
     if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
         return Err(Error::input(
             path,
@@ -253,7 +254,6 @@ fn user_words(message: &str) -> String {
     ] {
         m = m.replace(from, to);
     }
-    // Fixed-size arrays: "expected an array of length 2".
     m
 }
 
@@ -361,10 +361,7 @@ impl<'de> Deserializer<'de> for Strict {
     fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> JsonResult<V::Value> {
         match self.0 {
             Value::Array(items) => visitor.visit_seq(StrictSeq(items.into_iter())),
-            Value::Object(map) => visitor.visit_map(StrictMap {
-                entries: map.into_iter(),
-                value: None,
-            }),
+            Value::Object(map) => visitor.visit_map(StrictMap::new(map)),
             other => other.deserialize_any(visitor),
         }
     }
@@ -391,10 +388,7 @@ impl<'de> Deserializer<'de> for Strict {
         visitor: V,
     ) -> JsonResult<V::Value> {
         match self.0 {
-            Value::Object(map) => visitor.visit_map(StrictMap {
-                entries: map.into_iter(),
-                value: None,
-            }),
+            Value::Object(map) => visitor.visit_map(StrictMap::new(map)),
             _ => {
                 let keys: Vec<String> = fields.iter().map(|f| format!("`{f}`")).collect();
                 Err(self.object_expected(format!("an object with the keys {}", keys.join(", "))))
@@ -404,10 +398,7 @@ impl<'de> Deserializer<'de> for Strict {
 
     fn deserialize_map<V: Visitor<'de>>(self, visitor: V) -> JsonResult<V::Value> {
         match self.0 {
-            Value::Object(map) => visitor.visit_map(StrictMap {
-                entries: map.into_iter(),
-                value: None,
-            }),
+            Value::Object(map) => visitor.visit_map(StrictMap::new(map)),
             _ => Err(self.object_expected("an object".into())),
         }
     }
@@ -443,7 +434,7 @@ impl<'de> Deserializer<'de> for Strict {
 
     fn deserialize_enum<V: Visitor<'de>>(
         self,
-        name: &'static str,
+        _name: &'static str,
         variants: &'static [&'static str],
         visitor: V,
     ) -> JsonResult<V::Value> {
@@ -451,7 +442,6 @@ impl<'de> Deserializer<'de> for Strict {
             Value::String(s) => visitor.visit_enum(s.into_deserializer()),
             _ => {
                 let names: Vec<String> = variants.iter().map(|v| format!("\"{v}\"")).collect();
-                let _ = name;
                 Err(self.object_expected(format!("one of {}", names.join(", "))))
             }
         }
@@ -499,6 +489,15 @@ impl<'de> SeqAccess<'de> for StrictSeq {
 struct StrictMap {
     entries: serde_json::map::IntoIter,
     value: Option<Value>,
+}
+
+impl StrictMap {
+    fn new(map: Map<String, Value>) -> Self {
+        Self {
+            entries: map.into_iter(),
+            value: None,
+        }
+    }
 }
 
 impl<'de> MapAccess<'de> for StrictMap {
