@@ -24,7 +24,7 @@
 //! tenths of a millimetre at the low lock) and the next event slams it back. The floor is
 //! found by bisection to [`PRELOAD_RESOLUTION_N`] and rounded up to it.
 //!
-//! **Targets** (the paper's simulation, README *The reference design*): the torque delivered at 0.1 MPa,
+//! **Targets** (the paper's simulation, docs/reference-design.md): the torque delivered at 0.1 MPa,
 //! 0.25 N·m — the stalled rotor's torque through its own feed, valve and leakage
 //! ([`crate::hydraulics::stalled`]), the mean of the two directions (oil to A; oil to B,
 //! which loses the check valve's cracking pressure besides); and the single steps
@@ -301,7 +301,7 @@ fn clearance_for_torque(path: &std::path::Path, sets: &[String]) -> Result<f64> 
             path,
             sets,
             vec![
-                format!("hydraulics.supply_pressure_mpa={TORQUE_PRESSURE_MPA}"),
+                format!("hydraulics.supply_pressure_mpa_g={TORQUE_PRESSURE_MPA}"),
                 format!("hydraulics.clearance_axial_um={c}"),
                 format!("hydraulics.clearance_radial_um={c}"),
             ],
@@ -334,7 +334,7 @@ pub fn evaluate(path: &std::path::Path, base: &[String], p: Parameters) -> Resul
         path,
         &sets,
         vec![format!(
-            "hydraulics.supply_pressure_mpa={TORQUE_PRESSURE_MPA}"
+            "hydraulics.supply_pressure_mpa_g={TORQUE_PRESSURE_MPA}"
         )],
     )?;
     let stalled = stalled_torque(&torque_scene)?;
@@ -343,7 +343,7 @@ pub fn evaluate(path: &std::path::Path, base: &[String], p: Parameters) -> Resul
             .iter()
             .map(|&(mpa, _)| {
                 let mut extra = schedule_sets();
-                extra.push(format!("hydraulics.supply_pressure_mpa={mpa}"));
+                extra.push(format!("hydraulics.supply_pressure_mpa_g={mpa}"));
                 let sets = &sets;
                 s.spawn(move || -> Result<Vec<Step>> {
                     let scene = load(path, sets, extra)?;

@@ -64,7 +64,7 @@ fn scene_number(scene: &Value, path: &[&str]) -> Result<f64> {
 /// The overrides that set `axis` to `value` in `scene` (the scene's JSON value).
 fn axis_sets(axis: &Axis, value: f64, scene: &Value) -> Result<Vec<String>> {
     Ok(match axis.name {
-        "supply_pressure" => vec![format!("hydraulics.supply_pressure_mpa={value}")],
+        "supply_pressure" => vec![format!("hydraulics.supply_pressure_mpa_g={value}")],
         "clearance" => ["clearance_axial_um", "clearance_radial_um"]
             .iter()
             .map(|k| {
@@ -99,7 +99,7 @@ pub fn axes(scene: &Value) -> Result<Vec<Axis>> {
         values
     };
     let p = AXIS_PRESSURES_MPA.to_vec();
-    let supply = scene_number(scene, &["hydraulics", "supply_pressure_mpa"])?;
+    let supply = scene_number(scene, &["hydraulics", "supply_pressure_mpa_g"])?;
     let temperature = scene_number(scene, &["hydraulics", "oil_temperature_c"])?;
     let rpm = scene_number(scene, &["engine", "crank_speed_rpm"])?;
     let air = scene_number(scene, &["hydraulics", "oil", "air_fraction"])? * 100.0;
@@ -181,7 +181,7 @@ pub fn predict(
 ) -> Result<Vec<Point>> {
     let scene = load_scene(path, sets)?;
     let axes = axes(&scene.value)?;
-    let own_supply = scene.value["hydraulics"]["supply_pressure_mpa"]
+    let own_supply = scene.value["hydraulics"]["supply_pressure_mpa_g"]
         .as_f64()
         .unwrap_or(f64::NAN);
     // (axis, value, supply, is reference, job index)
@@ -212,7 +212,7 @@ pub fn predict(
             for &v in &axis.values {
                 let mut s = Vec::new();
                 if (p - own_supply).abs() > 1e-12 {
-                    s.push(format!("hydraulics.supply_pressure_mpa={p}"));
+                    s.push(format!("hydraulics.supply_pressure_mpa_g={p}"));
                 }
                 if !is_ref(v) {
                     s.extend(axis_sets(axis, v, &scene.value)?);
@@ -305,15 +305,27 @@ pub fn markdown(points: &[Point]) -> String {
 }
 
 /// The predictions as CSV, one row per point and single step:
-/// `axis,unit,value,supply_pressure_mpa,reference,switch,started,response_s,note` (an
+/// `axis,unit,value,supply_pressure_mpa_g,reference,switch,started,response_s,note` (an
 /// empty `response_s` when not reached or not started from its lock, `started` 0 for
 /// the latter; `note` says why a run is invalid or where it stopped).
 pub fn csv(points: &[Point]) -> String {
-    use std::fmt::Write as _;
-    let quote = |t: &str| format!("\"{}\"", t.replace('"', "\"\""));
-    let mut s = String::from(
-        "axis,unit,value,supply_pressure_mpa,reference,switch,started,response_s,note\n",
-    );
+    use crate::record::cell;
+    let mut w = ::csv::WriterBuilder::new()
+        .terminator(::csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // Writing into memory cannot fail; a failure would be a bug worth a panic.
+    w.write_record([
+        "axis",
+        "unit",
+        "value",
+        "supply_pressure_mpa_g",
+        "reference",
+        "switch",
+        "started",
+        "response_s",
+        "note",
+    ])
+    .expect("CSV into memory");
     let heads = switches(points);
     for p in points {
         let note = match &p.outcome {
@@ -321,30 +333,27 @@ pub fn csv(points: &[Point]) -> String {
             Outcome::Steps { diverged, .. } => diverged.clone().unwrap_or_default(),
         };
         for h in &heads {
-            let r = p
-                .outcome
-                .response(h)
-                .map_or(String::new(), |t| t.to_string());
+            let r = p.outcome.response(h).map_or(String::new(), cell);
             let started = p
                 .outcome
                 .steps()
                 .and_then(|st| st.iter().find(|w| w.switch == *h))
                 .is_some_and(|w| w.started);
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{r},{}",
-                p.axis,
-                quote(p.unit),
-                p.value,
-                p.supply_mpa,
-                u8::from(p.reference),
-                quote(h),
-                u8::from(started),
-                quote(&note)
-            );
+            w.write_record([
+                p.axis.to_string(),
+                p.unit.to_string(),
+                cell(p.value),
+                cell(p.supply_mpa),
+                u8::from(p.reference).to_string(),
+                h.to_string(),
+                u8::from(started).to_string(),
+                r,
+                note.clone(),
+            ])
+            .expect("CSV into memory");
         }
     }
-    s
+    String::from_utf8(w.into_inner().expect("CSV into memory")).expect("UTF-8 fields")
 }
 
 #[cfg(test)]
@@ -354,7 +363,7 @@ mod tests {
     fn scene() -> Value {
         serde_json::json!({
             "hydraulics": {
-                "supply_pressure_mpa": 0.2,
+                "supply_pressure_mpa_g": 0.2,
                 "oil_temperature_c": 90.0,
                 "clearance_axial_um": 50.0,
                 "clearance_radial_um": 40.0,

@@ -131,7 +131,7 @@ pub fn one_at_a_time(
     let params = assumed_parameters(&scene.value);
     let mut jobs: Vec<(String, f64, f64, Vec<String>)> = Vec::new();
     for &p in pressures {
-        let supply = format!("hydraulics.supply_pressure_mpa={p}");
+        let supply = format!("hydraulics.supply_pressure_mpa_g={p}");
         jobs.push(("reference".into(), 1.0, p, vec![supply.clone()]));
         for par in &params {
             for factor in [1.0 - delta, 1.0 + delta] {

@@ -59,7 +59,7 @@ def main(src, dst):
         else:
             if name == "friction":
                 ax.axhspan(*PROTOTYPE_S, color="0.85")
-            groups = [(p, [r for r in here if float(r["supply_pressure_mpa"]) == p]) for p in (0.1, 0.2)]
+            groups = [(p, [r for r in here if float(r["supply_pressure_mpa_g"]) == p]) for p in (0.1, 0.2)]
             colour_of = COLOURS.get
         for p, rs in groups:
             colour = colour_of(p)

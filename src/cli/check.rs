@@ -155,7 +155,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<u8> {
     if a.samples {
         report.samples = Some(result.samples.clone());
     }
-    let json = serde_json::to_string_pretty(&report).context("serialising the report")? + "\n";
+    let json = vvl::record::json_text(&report).context("serialising the report")?;
 
     // All outputs from this run, even with another run writing the same ones.
     let _writing = super::write_phase();

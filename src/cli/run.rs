@@ -18,7 +18,7 @@ use super::{EXIT_FAILED, EXIT_OK, EXIT_RUNTIME};
 /// Arguments of `vvl run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Scene file (JSON; README, *Scene (JSON)*).
+    /// Scene file (JSON; docs/files.md, *Scene (JSON)*).
     scene: PathBuf,
     /// Override a scene value: `dotted.key=value` (JSON value, or a string); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -41,6 +41,10 @@ pub struct RunArgs {
     /// Record every N-th output row (and the last) to keep recordings of long runs small.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     record_every: u64,
+    /// Record from this simulated time on (s): the viewer opens the recording at its
+    /// first moment (e.g. the peak of a valve event, to see the contact forces at once).
+    #[arg(long, value_name = "T_S")]
+    record_from: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -65,6 +69,25 @@ pub(super) fn outputs<'p>(
         .collect()
 }
 
+/// Where the provenance of the CSV `csv` goes: `csv` with `.provenance.json` appended
+/// (`run.csv` → `run.csv.provenance.json`).
+pub fn provenance_sidecar(csv: &Path) -> PathBuf {
+    let mut name = csv.as_os_str().to_owned();
+    name.push(".provenance.json");
+    PathBuf::from(name)
+}
+
+/// The sidecar of a CSV: which CSV (its name and content hash) and where it comes from.
+#[derive(serde::Serialize)]
+struct CsvProvenance<'a> {
+    /// The CSV as written.
+    csv_file: String,
+    /// SHA-256 of the CSV's bytes (lower-case hex): ties the sidecar to its CSV.
+    csv_sha256: String,
+    /// The run's provenance (as in the summary).
+    provenance: Option<&'a vvl::coupling::Provenance>,
+}
+
 /// Seconds between progress lines on stderr when it is not a terminal.
 pub const PROGRESS_LINE_S: u64 = 5;
 
@@ -74,9 +97,30 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
         sets.push("sim.allow_invalid_profile=true".into());
     }
     let scene = load_scene(&a.scene, &sets)?;
+    if let Some(t) = a.record_from
+        && !(t.is_finite() && (0.0..=scene.setup.t_end).contains(&t))
+    {
+        return Err(vvl::Error::Param(format!(
+            "--record-from {t}: must be a time within the run, 0 … {} s (sim.t_end_s)",
+            scene.setup.t_end
+        ))
+        .into());
+    }
+    // The CSV's provenance goes beside it (not into it, so that a CSV is the same
+    // bytes whatever paths and overrides produced the same scene).
+    let sidecar = a
+        .csv
+        .as_deref()
+        .filter(|p| !p.as_os_str().eq("-"))
+        .map(provenance_sidecar);
     // Every output checked before the run: directories, collisions, inputs, stdout.
     let dests = super::checked_outputs(
-        &outputs(&[("--out", &a.out), ("--csv", &a.csv), ("--rrd", &a.rrd)]),
+        &outputs(&[
+            ("--out", &a.out),
+            ("--csv", &a.csv),
+            ("--csv (its provenance)", &sidecar),
+            ("--rrd", &a.rrd),
+        ]),
         &scene.inputs,
         a.json,
     )?;
@@ -137,7 +181,7 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
         );
     }
     let summary = summarise_scene(&scene, &output);
-    let json = serde_json::to_string_pretty(&summary).context("serialising the summary")? + "\n";
+    let json = vvl::record::json_text(&summary).context("serialising the summary")?;
     // Outputs first, so that a diverged run still leaves complete files; all of them
     // from this run, even with another run writing the same ones.
     let lock = vvl::record::lock_outputs(&dests)?;
@@ -154,6 +198,15 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
             );
         }
         write_atomic(path, csv.as_bytes())?;
+        if let Some(side) = &sidecar {
+            let text = vvl::record::json_text(&CsvProvenance {
+                csv_file: path.display().to_string(),
+                csv_sha256: vvl::scene::sha256_hex(csv.as_bytes()),
+                provenance: summary.provenance.as_ref(),
+            })
+            .context("serialising the CSV's provenance")?;
+            write_atomic(side, text.as_bytes())?;
+        }
     }
     let target = match (&a.rrd, &a.connect) {
         (Some(p), _) => Some(RecordTarget::File(p.clone())),
@@ -161,7 +214,11 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
         (None, None) => None,
     };
     if let Some(t) = &target {
-        record_run_to(t, &scene, &output, &summary, a.record_every as usize)?;
+        let rows = vvl::record::RecordRows {
+            every: a.record_every as usize,
+            from_s: a.record_from.unwrap_or(f64::NEG_INFINITY),
+        };
+        record_run_to(t, &scene, &output, &summary, rows)?;
     }
     if let Some(path) = &a.out {
         write_atomic(path, json.as_bytes())?;
@@ -262,9 +319,9 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
             o,
             "  mechanism: {} valve events (levels {:.2} / {:.2} / {:.2} mm, worst peak at a lock {:.2} % off its level), {} valve separations, min lock margin held {:.3} mm",
             m.valve_events.len(),
-            m.levels_mm[0],
-            m.levels_mm[1],
-            m.levels_mm[2],
+            m.levels_mm.high,
+            m.levels_mm.middle,
+            m.levels_mm.low,
             worst,
             m.valve_separations,
             margin
@@ -281,9 +338,9 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
     }
     writeln!(
         o,
-        "  peak pressure {:.3} MPa, min {:.4} MPa, cavitation {:.4} s, check valve closures {}",
-        super::nz(s.peak_pressure_mpa, 3),
-        super::nz(s.min_pressure_mpa, 4),
+        "  peak pressure {:.3} MPa gauge, min {:.4} MPa gauge, cavitation {:.4} s, check valve closures {}",
+        super::nz(s.peak_pressure_mpa_g, 3),
+        super::nz(s.min_pressure_mpa_g, 4),
         super::nz(s.cavitation_s, 4),
         s.check_valve_closures
     )?;

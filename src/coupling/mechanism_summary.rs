@@ -1,4 +1,4 @@
-//! The mechanism's part of the run summary (contact load model, issue 4): per valve
+//! The mechanism's part of the run summary (contact load model): per valve
 //! event the peak lift, the lock margin held, the peak sprag load; valve separations;
 //! the solver audit of the load torque.
 //!
@@ -35,8 +35,10 @@ pub struct ValveEvent {
     pub t_close_s: f64,
     /// Commanded mode at the opening.
     pub mode: &'static str,
-    /// Swing angle at the opening and at the closing (deg).
-    pub swing_deg: [f64; 2],
+    /// Swing angle at the opening (deg).
+    pub swing_at_open_deg: f64,
+    /// Swing angle at the closing (deg).
+    pub swing_at_close_deg: f64,
     /// Peak valve lift (mm).
     pub peak_lift_mm: f64,
     /// Analytic lift level of the commanded lock (mm).
@@ -81,6 +83,17 @@ pub struct LoadAuditReport {
     pub power_balance_events_rms_percent: Option<f64>,
 }
 
+/// One value per lock, named by the lift it holds (mm).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LiftLevels {
+    /// The high lock (the swing's start).
+    pub high: f64,
+    /// The middle lock.
+    pub middle: f64,
+    /// The low lock (the swing's end).
+    pub low: f64,
+}
+
 /// The mechanism report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MechanismReport {
@@ -93,7 +106,7 @@ pub struct MechanismReport {
     /// Deepest penetration per contact pair over the run (µm).
     pub peak_penetration_um: std::collections::BTreeMap<&'static str, f64>,
     /// Lift levels of the high, middle and low locks (mm, analytic).
-    pub levels_mm: [f64; 3],
+    pub levels_mm: LiftLevels,
 }
 
 /// Touching the retainer at one point of a flank: not locked, and not within three
@@ -166,10 +179,11 @@ pub fn mechanism_report(
             .map(|r| r.1.audit.contact)
             .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
         events.push(ValveEvent {
-            t_open_s: f0.reading.t,
-            t_close_s: f1.reading.t,
+            t_open_s: super::summary::grid_time(f0.reading.t, setup.output_step),
+            t_close_s: super::summary::grid_time(f1.reading.t, setup.output_step),
             mode: s0.mode.name(),
-            swing_deg: [s0.theta.to_degrees(), s1.theta.to_degrees()],
+            swing_at_open_deg: s0.theta.to_degrees(),
+            swing_at_close_deg: s1.theta.to_degrees(),
             peak_lift_mm: peak * 1e3,
             level_mm: level * 1e3,
             lift_error_percent: 100.0 * (peak - level) / level,
@@ -240,6 +254,10 @@ pub fn mechanism_report(
             power_balance_events_rms_percent: rms_rel(&works),
         },
         peak_penetration_um: pen,
-        levels_mm: levels.map(|l| l * 1e3),
+        levels_mm: LiftLevels {
+            high: levels[0] * 1e3,
+            middle: levels[1] * 1e3,
+            low: levels[2] * 1e3,
+        },
     })
 }

@@ -15,19 +15,20 @@ mod table_load;
 
 pub use contact::{COMMAND_TIME_TOLERANCE_S, Coupled, StepOutcome, run_contact};
 pub use mechanism_summary::{
-    LoadAuditReport, MechanismReport, NEAR_FACET_PATCH_TOLERANCES, ValveEvent, mechanism_report,
+    LiftLevels, LoadAuditReport, MechanismReport, NEAR_FACET_PATCH_TOLERANCES, ValveEvent,
+    mechanism_report,
 };
 pub use run::{
-    CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, Event, EventDetector, EventKind,
-    LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD, Sample, VALVE_OPEN_M,
-    diagnose_integrator, limits,
+    CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, Event, EventDetector, EventField,
+    EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD, Sample,
+    VALVE_OPEN_M, diagnose_integrator, limits,
 };
 pub use standalone::{
     COMMAND_SNAP_ABSOLUTE_S, COMMAND_SNAP_RELATIVE, OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA,
     run, snap_command,
 };
 pub use summary::{
-    InputHash, IntegratorReport, ProfileVerdict, Provenance, Summary, SwitchReport, Verdict,
-    summarise, summarise_mechanism,
+    ChamberPressures, InputHash, IntegratorReport, ProfileVerdict, Provenance, Summary, SwitchId,
+    SwitchReport, Verdict, grid_time, summarise, summarise_mechanism,
 };
 pub use table_load::{CYCLE_RAD, TableLoad};

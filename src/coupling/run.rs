@@ -249,6 +249,46 @@ impl EventKind {
         }
     }
 
+    /// The kind's values in output units, keyed by name with the unit as suffix
+    /// (pressures gauge, `_mpa_g`).
+    pub fn fields(&self) -> Vec<(&'static str, EventField)> {
+        use EventField::{Name, Number};
+        let mode = |m: &Mode| Name(m.name().to_string());
+        match self {
+            EventKind::ModeCommand { from, to } => vec![("from", mode(from)), ("to", mode(to))],
+            EventKind::CheckValveClosed { b1_pa, line_b_pa }
+            | EventKind::CheckValveOpened { b1_pa, line_b_pa } => vec![
+                ("p_b1_mpa_g", Number(b1_pa * 1e-6)),
+                ("p_line_b_mpa_g", Number(line_b_pa * 1e-6)),
+            ],
+            EventKind::LockReached { mode: m, swing } | EventKind::LockLost { mode: m, swing } => {
+                vec![("mode", mode(m)), ("swing_deg", Number(swing.to_degrees()))]
+            }
+            EventKind::CavitationStart {
+                chamber,
+                pressure_pa,
+            } => vec![
+                ("chamber", Name(chamber.to_string())),
+                ("pressure_mpa_g", Number(pressure_pa * 1e-6)),
+            ],
+            EventKind::CavitationEnd => vec![],
+            EventKind::ValveSeparationStart { lift } | EventKind::ValveSeparationEnd { lift } => {
+                vec![("valve_lift_mm", Number(lift * 1e3))]
+            }
+            EventKind::FrictionHoldStart { swing, outside } => vec![
+                ("swing_deg", Number(swing.to_degrees())),
+                ("foot_outside_mm", Number(outside * 1e3)),
+            ],
+            EventKind::FrictionHoldEnd { swing } => {
+                vec![("swing_deg", Number(swing.to_degrees()))]
+            }
+            EventKind::Diverged(d) => vec![
+                ("quantity", Name(d.quantity.clone())),
+                ("location", Name(d.location.clone())),
+            ],
+        }
+    }
+
     /// A human-readable detail with the values.
     pub fn detail(&self) -> String {
         match self {
@@ -282,7 +322,8 @@ impl EventKind {
 }
 
 /// Something that happened, for the summary and the recording's event log. Serialised
-/// as `{t_s, kind, detail}`.
+/// as `{t_s, kind, <the kind's fields in output units>, detail}`: the fields are typed
+/// numbers and names ([`EventKind::fields`]), `detail` the same as one line of text.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event {
     /// Time (s).
@@ -293,13 +334,28 @@ pub struct Event {
 
 impl Serialize for Event {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeStruct as _;
-        let mut st = s.serialize_struct("Event", 3)?;
-        st.serialize_field("t_s", &self.t_s)?;
-        st.serialize_field("kind", self.kind.name())?;
-        st.serialize_field("detail", &self.kind.detail())?;
+        use serde::ser::SerializeMap as _;
+        let fields = self.kind.fields();
+        let mut st = s.serialize_map(Some(3 + fields.len()))?;
+        st.serialize_entry("t_s", &self.t_s)?;
+        st.serialize_entry("kind", self.kind.name())?;
+        for (k, v) in &fields {
+            st.serialize_entry(k, v)?;
+        }
+        st.serialize_entry("detail", &self.kind.detail())?;
         st.end()
     }
+}
+
+/// A typed field of an event in the outputs: a number in the unit its key names, or a
+/// name.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum EventField {
+    /// A number (its unit is the key's suffix).
+    Number(f64),
+    /// A name (a mode, a chamber).
+    Name(String),
 }
 
 /// Why a run stopped early.

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::mechanism_summary::{MechanismReport, mechanism_report};
 use super::run::{Divergence, Event, RunOutput, RunSetup, Sample};
 use crate::geometry::SupportMap;
-use crate::hydraulics::{Stats, VolumeBalance};
+use crate::hydraulics::{Chamber, Stats, VolumeBalance};
 use crate::mechanism::MechanismSetup;
 
 /// One commanded switch.
@@ -65,21 +65,49 @@ pub struct Verdict {
     pub switches: usize,
     /// Switches reached (including those at their target when commanded).
     pub reached: usize,
-    /// The switches not reached, as `from→to at T s`.
-    pub not_reached: Vec<String>,
+    /// The switches not reached.
+    pub not_reached: Vec<SwitchId>,
     /// The switches that settled during a valve event rather than in a valve-closed
-    /// window, as `from→to at T s` (reached, but not inside the window they had).
-    pub finished_with_valve_open: Vec<String>,
+    /// window (reached, but not inside the window they had).
+    pub finished_with_valve_open: Vec<SwitchId>,
     /// The one-line verdict the text summary prints.
     pub text: String,
+}
+
+/// Which switch: its modes and command time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SwitchId {
+    /// Mode before the command.
+    pub from: &'static str,
+    /// Commanded mode.
+    pub to: &'static str,
+    /// Command time (s).
+    pub t_command_s: f64,
+}
+
+impl std::fmt::Display for SwitchId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}→{} at {} s", self.from, self.to, self.t_command_s)
+    }
 }
 
 impl Verdict {
     /// The verdict of `switches` in a run that `completed` (or not).
     pub fn new(switches: &[SwitchReport], completed: bool) -> Self {
-        let label = |w: &SwitchReport| format!("{}→{} at {} s", w.from, w.to, w.t_command_s);
-        let not_reached: Vec<String> = switches.iter().filter(|w| !w.reached).map(label).collect();
-        let open: Vec<String> = switches
+        let label = |w: &SwitchReport| SwitchId {
+            from: w.from,
+            to: w.to,
+            t_command_s: w.t_command_s,
+        };
+        let join = |ids: &[SwitchId]| {
+            ids.iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let not_reached: Vec<SwitchId> =
+            switches.iter().filter(|w| !w.reached).map(label).collect();
+        let open: Vec<SwitchId> = switches
             .iter()
             .filter(|w| w.finished_with_valve_closed == Some(false))
             .map(label)
@@ -92,14 +120,14 @@ impl Verdict {
             switches.len()
         );
         if !not_reached.is_empty() {
-            text += &format!("; not reached: {}", not_reached.join(", "));
+            text += &format!("; not reached: {}", join(&not_reached));
         }
         if open.is_empty() {
             if reached > 0 {
                 text += ", each settling with the valve closed";
             }
         } else {
-            text += &format!("; settled during a valve event: {}", open.join(", "));
+            text += &format!("; settled during a valve event: {}", join(&open));
         }
         if !completed {
             text += "; the run stopped early";
@@ -146,11 +174,11 @@ pub struct Summary {
     /// Whether every switch reached its lock ([`Verdict`]).
     pub verdict: Verdict,
     /// Highest chamber pressure (MPa gauge).
-    pub peak_pressure_mpa: f64,
-    /// Highest pressure of each chamber a1, a2, b1, b2 (MPa gauge).
-    pub peak_pressures_mpa: [f64; 4],
+    pub peak_pressure_mpa_g: f64,
+    /// Highest pressure of each chamber, keyed by chamber (MPa gauge).
+    pub peak_chamber_pressures_mpa_g: ChamberPressures,
     /// Lowest chamber pressure (MPa gauge).
-    pub min_pressure_mpa: f64,
+    pub min_pressure_mpa_g: f64,
     /// Time with a chamber in the cavitation band (s, on the output grid).
     pub cavitation_s: f64,
     /// Times the check valve closed (opening falling through 0.5).
@@ -173,6 +201,20 @@ pub struct Summary {
     pub provenance: Option<Provenance>,
     /// Events.
     pub events: Vec<Event>,
+}
+
+/// One value per actuator chamber (MPa gauge): a1, a2 on the A side of the two vanes,
+/// b1, b2 on the B side.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ChamberPressures {
+    /// Chamber a1.
+    pub a1: f64,
+    /// Chamber a2.
+    pub a2: f64,
+    /// Chamber b1 (behind the check valve).
+    pub b1: f64,
+    /// Chamber b2.
+    pub b2: f64,
 }
 
 /// Where a summary comes from: enough to tell two runs apart and to reproduce one.
@@ -211,6 +253,23 @@ pub struct ProfileVerdict {
     pub valid: bool,
     /// The checks that failed, by name (as `vvl check` names them).
     pub failed_checks: Vec<&'static str>,
+}
+
+/// A time measured on the output grid as the decimal it stands for: `t` printed with
+/// as many decimals as the output `step` has (at most 12) and read back, so that 1276
+/// steps of 0.25 ms read 0.319 s, not 0.31900000000000006 s. Such a time is known to
+/// one output step; the rounding moves it by less than 1e-12 s. (Only the summary's
+/// times are rounded; the CSV keeps every value exactly.)
+pub fn grid_time(t: f64, step: f64) -> f64 {
+    let mut decimals = 0usize;
+    while decimals < 12 {
+        let scaled = step * 10f64.powi(decimals as i32);
+        if (scaled.round() - scaled).abs() <= 1e-6 * scaled.max(1.0) {
+            break;
+        }
+        decimals += 1;
+    }
+    format!("{t:.decimals$}").parse().unwrap_or(t)
 }
 
 fn mpa(p: f64) -> f64 {
@@ -263,13 +322,18 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
             "completed"
         },
         diagnosis: out.divergence.clone(),
-        t_end_s: t_reached,
+        t_end_s: grid_time(t_reached, setup.output_step),
         switches,
         verdict,
-        peak_pressure_mpa: mpa(peaks.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
-        peak_pressures_mpa: peaks.map(mpa),
-        min_pressure_mpa: mpa(min_p),
-        cavitation_s: cav,
+        peak_pressure_mpa_g: mpa(peaks.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+        peak_chamber_pressures_mpa_g: ChamberPressures {
+            a1: mpa(peaks[Chamber::A1.index()]),
+            a2: mpa(peaks[Chamber::A2.index()]),
+            b1: mpa(peaks[Chamber::B1.index()]),
+            b2: mpa(peaks[Chamber::B2.index()]),
+        },
+        min_pressure_mpa_g: mpa(min_p),
+        cavitation_s: grid_time(cav, setup.output_step),
         check_valve_closures: closures,
         volume_balance: out.volume,
         volume_residual_relative: out.volume.relative_residual(),
@@ -282,7 +346,14 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         mechanism: None,
         profile_check: None,
         provenance: None,
-        events: out.events.clone(),
+        events: out
+            .events
+            .iter()
+            .map(|e| Event {
+                t_s: grid_time(e.t_s, setup.output_step),
+                kind: e.kind.clone(),
+            })
+            .collect(),
     }
 }
 
@@ -374,7 +445,7 @@ fn switch(
         from,
         to: to.name(),
         t_command_s: t0,
-        response_s: response,
+        response_s: response.map(|r| grid_time(r, setup.output_step)),
         reached,
         at_target_when_commanded: at_target,
         target_deg: target.to_degrees(),

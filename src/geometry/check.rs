@@ -6,8 +6,8 @@
 //!
 //! | check | value | passes when |
 //! |---|---|---|
-//! | `lock_at_{min,middle,max}_offset_deg` | \|θ_lock − θ_target\| of the nearest lock | ≤ `angle_tol_deg` |
-//! | `margin_at_{min,middle,max}_mm` | margin of that lock | ≥ `min_margin_mm` |
+//! | `lock_at_{high,middle,low}_offset_deg` | \|θ_lock − θ_target\| of the nearest lock | ≤ `angle_tol_deg` |
+//! | `margin_at_{high,middle,low}_mm` | margin of that lock | ≥ `min_margin_mm` |
 //! | `retainer_drop_min_mm` | min of `h(lock_i) − h(lock_{i+1})`, low θ to high θ | > 0 |
 //! | `middle_basin_clearance_deg` | min distance of the dead band's ends inside the middle basin | ≥ 0 |
 //! | `other_locks_count` | locks in the range not matched to a target | ≤ 0 |
@@ -205,7 +205,8 @@ pub struct LockReport {
     pub basin_bounds: [Bound; 2],
     /// Friction-extended hold range (deg), null when μ = 0.
     pub friction_hold_deg: Option<[f64; 2]>,
-    /// Which target it matches: "min", "middle", "max", or null for another lock.
+    /// Which target it matches, named by the lift it holds: "high" (the swing's start),
+    /// "middle", "low" (the swing's end), or null for another lock.
     pub target: Option<&'static str>,
 }
 
@@ -333,7 +334,9 @@ pub fn check(
     );
 
     // Match targets to the nearest lock within tolerance.
-    let targets = [("min", lo), ("middle", params.middle), ("max", hi)];
+    // Named by the lift each lock holds: the swing's start holds high lift, its end
+    // low lift (the valve modes of a run, `hydraulics::Mode`).
+    let targets = [("high", lo), ("middle", params.middle), ("low", hi)];
     let nearest: Vec<Option<usize>> = targets
         .iter()
         .map(|&(_, t)| {
@@ -370,14 +373,14 @@ pub fn check(
     let mut checks = Vec::new();
     let tol_deg = deg_param(params.angle_tol);
     let offset_names = [
-        "lock_at_min_offset_deg",
+        "lock_at_high_offset_deg",
         "lock_at_middle_offset_deg",
-        "lock_at_max_offset_deg",
+        "lock_at_low_offset_deg",
     ];
     let margin_names = [
-        "margin_at_min_mm",
+        "margin_at_high_mm",
         "margin_at_middle_mm",
-        "margin_at_max_mm",
+        "margin_at_low_mm",
     ];
     let mut target_locks = Vec::new();
     for (k, (&(_, t), &n)) in targets.iter().zip(&nearest).enumerate() {

@@ -1,6 +1,6 @@
 //! Self-lock analysis of a sprag cam against a flat retainer face, in closed form.
 //!
-//! Conventions (issue 2): the cam is turned by `+θ`, so the shift direction seen in the
+//! Conventions (docs/self-lock.md): the cam is turned by `+θ`, so the shift direction seen in the
 //! cam frame is `n(θ) = R(−θ)·s`, i.e. `α(θ) = shift − θ`. As `θ` grows the contact
 //! walks clockwise along the outline through alternating *corner pieces* (one corner
 //! touches) and *facet events* (an edge is flush, `α = β_i`).

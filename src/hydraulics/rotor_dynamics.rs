@@ -8,7 +8,7 @@
 //! * end stops at θ_min and θ_max as stiff one-sided spring–dampers: with the
 //!   penetration `e > 0`, `T_stop = ∓max(0, K_m·e + c_m·ė)` (no pull when leaving).
 //!
-//! In the coupled model (issue 4) the rotor is the rapier body instead.
+//! In the coupled model the rotor is the rapier body instead.
 
 /// Rotor parameters (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,5 +1,5 @@
 //! A cam driving a flat tappet in rapier2d-f64: the contact settings of
-//! The measured facts about rapier (README, *rapier as we use it*) checked in our code before the full mechanism is built (issue 4).
+//! The measured facts about rapier (docs/model.md, *rapier as we use it*) checked in our code before the full mechanism is built.
 //!
 //! The camshaft is a velocity-driven kinematic body turning at ω about its axis (its
 //! centre of mass put on the axis with additional mass properties, or the axis would
@@ -182,7 +182,7 @@ mod tests {
 
     #[test]
     fn rapier_default_contact_settings_are_far_off() {
-        // rapier's defaults: 30 Hz, ζ = 10, contact recycling on (README, *rapier as we use it*: mm errors).
+        // rapier's defaults: 30 Hz, ζ = 10, contact recycling on (docs/model.md, *rapier as we use it*: mm errors).
         let (lift, _) = rig_errors(RigSettings {
             contact_frequency_hz: 30.0,
             contact_damping_ratio: 10.0,

@@ -3,7 +3,7 @@
 //! the actuator axis onto the face, locked or not, and the margin.
 //!
 //! parry gives the deepest contact between the face (a half-space, passed first: with
-//! the polygon first parry 0.31 returned a wrong normal, README, *rapier as we use it*) and the cam
+//! the polygon first parry 0.31 returned a wrong normal, docs/model.md, *rapier as we use it*) and the cam
 //! polygon; the contact set is every cam vertex within `patch_tol` of that depth along
 //! the contact normal. With `u` the face direction (the normal turned +90°) and the
 //! patch's extreme coordinates `u_lo ≤ u_hi` along it, the foot `f` (the axis projected

@@ -1,6 +1,6 @@
 //! What the rapier rigs share: the contact settings and the turning cam body.
 //!
-//! Contact settings (README, *rapier as we use it*; each a named field of [`RigSettings`]): stiff contact
+//! Contact settings (docs/model.md, *rapier as we use it*; each a named field of [`RigSettings`]): stiff contact
 //! softness (natural frequency in the kHz, damping ratio 1; rapier's default of 30 Hz
 //! lets a contact sink by millimetres under hundreds of newtons), no contact recycling
 //! (it reuses contact geometry over degrees of cam rotation), one solver iteration (as

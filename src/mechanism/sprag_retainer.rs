@@ -1,6 +1,6 @@
 //! The sprag cam under the retainer face in rapier2d-f64: the contact-derived load
 //! torque checked against the geometric `F·x(θ)` of the profile check, the
-//! quasi-static sweep of issue 4, before the whole mechanism exists.
+//! quasi-static sweep, before the whole mechanism exists.
 //!
 //! The sprag cam is a velocity-driven kinematic body turning slowly about its axis (the
 //! origin, centre of mass put there); the retainer is a dynamic body on a prismatic
@@ -10,7 +10,7 @@
 //! divided by the step along the manifold normal; points that carry no impulse
 //! (speculative: predicted, not touching) contribute nothing and are excluded.
 //!
-//! The solver audit of issue 4, three ways ([`LoadTorque`]): (1) that contact torque;
+//! The solver audit, three ways ([`LoadTorque`]): (1) that contact torque;
 //! (2) geometric: the contact's normal force times the arm `x(θ)` of the support map at
 //! the cam's angle; (3) power balance: `T = −F_n·Δh/Δθ` from the retainer's motion over
 //! the step (`dh/dθ = −x`, so for a rigid contact it equals (2)).
@@ -262,7 +262,7 @@ mod tests {
         // Vertex contact on a flank under a constant 500 N: the reference sprag cam from
         // 20° to 40° (between the high and middle locks), the mechanism's from 65° to 85°
         // (between the middle and low locks). With the file's 64 flank segments the
-        // contact-point arm is quantised to about half an edge (README, *rapier as we use it*): 2 % at 64.
+        // contact-point arm is quantised to about half an edge (docs/model.md, *rapier as we use it*): 2 % at 64.
         for (profile, shift, from) in [
             ("profiles/reference_sprag.json", 90.0, 20.0),
             ("profiles/mechanism_sprag.json", 180.0, 65.0),

@@ -28,7 +28,7 @@
 //! step) — a lag of one step. The rotor's seal friction is the sprag hinge's motor
 //! (Coulomb, `hydraulics.rotor.coulomb_friction_nm`) plus the body's viscous damping.
 //!
-//! Springs are applied by hand at mid-step (`x + v·dt/2`, README, *rapier as we use it*). The contact
+//! Springs are applied by hand at mid-step (`x + v·dt/2`, docs/model.md, *rapier as we use it*). The contact
 //! settings are [`super::RigSettings`]' named fields. The three polygons are
 //! [`FastPolygon`]s: parry's own scans every vertex for each support query and AABB.
 
@@ -611,7 +611,7 @@ impl Mechanism {
     }
 
     /// Self-lock from the current poses: parry's deepest contact between the retainer
-    /// face (a half-space, passed first: README, *rapier as we use it*) and the sprag polygon gives the
+    /// face (a half-space, passed first: docs/model.md, *rapier as we use it*) and the sprag polygon gives the
     /// depth and, off a facet, the contact point; the foot of the perpendicular is the
     /// axis projected onto the face; the contact set is the sprag edge lying flush on the
     /// face to within `patch_tol` (its two ends at depths within that of each other: the

@@ -16,7 +16,11 @@
 //! | `plots/retainer_mm`, `plots/arm_mm` | Scalars | each sample |
 //! | `events` | TextLog: locks and unstable points | at their angles |
 //!
+//! | `self_lock/perpendicular` | LineStrips2D: from the cam's axis to the foot | each sample |
+//!
 //! The `swing` timeline is a sequence counting millidegrees of swing (θ·1000, rounded).
+//! The recording carries its blueprint ([`check_blueprint`]): the self-lock picture
+//! large, one quantity per plot, the event log of the locks and unstable points.
 
 use rerun::{
     Angle, LineStrips2D, Points2D, RecordingStream, RotationAxisAngle, Scalars, TextLog,
@@ -34,6 +38,51 @@ pub fn swing_tick(theta_rad: f64) -> i64 {
     (theta_rad.to_degrees() * 1000.0).round() as i64
 }
 
+/// The layout of a check recording: the self-lock picture (sprag cam red, retainer face
+/// grey, contact patch cyan, foot of the perpendicular white) large on the left; the
+/// retainer position h(θ), the arm x(θ), the margin and the lock state, one per plot,
+/// and the event log on the right; side panels collapsed.
+pub fn check_blueprint() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::components::PanelState;
+    use rerun::blueprint::{
+        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,
+        TextLogView, TimePanel, TimeSeriesView, Vertical,
+    };
+    let picture = Spatial2DView::new("self-lock: sprag cam at the retainer face (mm)")
+        .with_origin("/")
+        .with_contents([
+            "/mechanism/**",
+            "/contacts/**",
+            "/self_lock/patch",
+            "/self_lock/foot",
+            "/self_lock/perpendicular",
+        ]);
+    let plots = Vertical::new([
+        ContainerLike::from(
+            TimeSeriesView::new("retainer position h (mm)").with_contents(["/plots/retainer_mm"]),
+        ),
+        ContainerLike::from(TimeSeriesView::new("arm x (mm)").with_contents(["/plots/arm_mm"])),
+        ContainerLike::from(
+            TimeSeriesView::new("lock margin (mm)").with_contents(["/self_lock/margin_mm"]),
+        ),
+        ContainerLike::from(
+            TimeSeriesView::new("lock state (1 locked, 0 free)")
+                .with_contents(["/self_lock/locked"]),
+        ),
+        ContainerLike::from(
+            TextLogView::new("locks and unstable points").with_contents(["/events"]),
+        ),
+    ]);
+    Blueprint::new(
+        Horizontal::new([ContainerLike::from(picture), ContainerLike::from(plots)])
+            .with_column_shares([3.0, 2.0]),
+    )
+    .with_auto_views(false)
+    .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+    .with_time_panel(TimePanel::new().with_state(PanelState::Collapsed))
+}
+
 /// Logs the check result to `rec`.
 pub fn record_check(
     rec: &RecordingStream,
@@ -45,8 +94,61 @@ pub fn record_check(
     if let Some(&first) = strip.first() {
         strip.push(first);
     }
-    rec.log_static("mechanism/sprag_cam/outline", &LineStrips2D::new([strip]))?;
-    rec.log_static("mechanism/sprag_cam/axis", &Points2D::new([[0.0f32, 0.0]]))?;
+    check_blueprint().send(
+        rec,
+        rerun::blueprint::BlueprintActivation {
+            make_active: true,
+            make_default: true,
+        },
+    )?;
+    rec.log_static(
+        "mechanism/sprag_cam/outline",
+        &LineStrips2D::new([strip])
+            .with_colors([super::mechanism_rrd::BODY_COLOURS[3]])
+            .with_labels(["sprag cam"])
+            .with_show_labels(true),
+    )?;
+    rec.log_static(
+        "mechanism/sprag_cam/axis",
+        &Points2D::new([[0.0f32, 0.0]]).with_colors([[255, 255, 255]]),
+    )?;
+    rec.log_static(
+        "mechanism/retainer/face",
+        &LineStrips2D::update_fields()
+            .with_colors([super::mechanism_rrd::BODY_COLOURS[2]])
+            .with_labels(["retainer face"])
+            .with_show_labels(true),
+    )?;
+    rec.log_static(
+        "contacts/retainer_sprag/points",
+        &Points2D::update_fields()
+            .with_colors([super::mechanism_rrd::CONTACT_COLOUR])
+            .with_radii([0.4]),
+    )?;
+    rec.log_static(
+        "self_lock/patch",
+        &Points2D::update_fields()
+            .with_colors([[0, 220, 220]])
+            .with_radii([0.3]),
+    )?;
+    rec.log_static(
+        "self_lock/foot",
+        &Points2D::update_fields()
+            .with_colors([[255, 255, 255]])
+            .with_radii([0.3]),
+    )?;
+    rec.log_static(
+        "self_lock/perpendicular",
+        &LineStrips2D::update_fields().with_colors([[255, 255, 255]]),
+    )?;
+    for (path, name) in [
+        ("plots/retainer_mm", "h (mm)"),
+        ("plots/arm_mm", "x (mm)"),
+        ("self_lock/margin_mm", "margin (mm)"),
+        ("self_lock/locked", "locked (1) / free (0)"),
+    ] {
+        rec.log_static(path, &rerun::SeriesLines::new().with_names([name]))?;
+    }
 
     let s = unit(params.shift);
     let t = Vec2::new(-s.y, s.x);
@@ -73,6 +175,10 @@ pub fn record_check(
         )?;
         rec.log("self_lock/patch", &Points2D::new(patch))?;
         rec.log("self_lock/foot", &Points2D::new([mm(foot)]))?;
+        rec.log(
+            "self_lock/perpendicular",
+            &LineStrips2D::new([[[0.0f32, 0.0], mm(foot)]]),
+        )?;
         rec.log(
             "self_lock/locked",
             &Scalars::single(if q.locked(params.min_facet_width) {

@@ -9,20 +9,21 @@ use crate::hydraulics::{Chamber, LPM_PER_M3_S, Line};
 use crate::mechanism::{MechanismRow, Pair};
 
 /// Column names, in order.
-pub const RUN_COLUMNS: [&str; 25] = [
+pub const RUN_COLUMNS: [&str; 26] = [
     "t_s",
     "crank_deg",
+    "cycle",
     "swing_deg",
     "swing_speed_deg_s",
     "valve_lift_mm",
-    "pivot_mm",
-    "p_a1_mpa",
-    "p_a2_mpa",
-    "p_b1_mpa",
-    "p_b2_mpa",
-    "p_line_a_mpa",
-    "p_line_b_mpa",
-    "p_line_c_mpa",
+    "retainer_mm",
+    "p_a1_mpa_g",
+    "p_a2_mpa_g",
+    "p_b1_mpa_g",
+    "p_b2_mpa_g",
+    "p_line_a_mpa_g",
+    "p_line_b_mpa_g",
+    "p_line_c_mpa_g",
     "spool",
     "check_valve_opening",
     "torque_drive_nm",
@@ -80,9 +81,12 @@ fn samples_csv(samples: &[Sample], rows: &[MechanismRow]) -> String {
     for (k, x) in samples.iter().enumerate() {
         record.clear();
         let f = &x.out.flows;
+        // The crank angle within the engine cycle (720° of crank), and which cycle.
+        let (crank, cycle) = crank_in_cycle(x.crank);
+        record.push(cell(x.t));
+        record.push(cell(crank.to_degrees()));
+        record.push(cycle.to_string());
         let nums = [
-            x.t,
-            x.crank.to_degrees(),
             x.theta.to_degrees(),
             x.omega.to_degrees(),
             x.valve_lift * 1e3,
@@ -134,11 +138,21 @@ fn samples_csv(samples: &[Sample], rows: &[MechanismRow]) -> String {
     String::from_utf8(bytes).expect("ASCII CSV")
 }
 
+/// The crank angle `φ` (rad, unwrapped) as the angle within its engine cycle of 720°
+/// of crank, `φ mod 4π` in [0, 4π), and the cycle's number `⌊φ / 4π⌋` (0 from crank 0°).
+pub fn crank_in_cycle(crank: f64) -> (f64, i64) {
+    let cycle = 4.0 * std::f64::consts::PI;
+    (crank.rem_euclid(cycle), (crank / cycle).floor() as i64)
+}
+
 /// One number as a CSV cell: the shortest text that reads back as the same f64, in
 /// plain or exponent notation, whichever is shorter (at most 24 characters:
 /// `-1.2345678901234567e-308`); an empty cell where the value is undefined (NaN, ±∞).
+/// Zero is `0` whatever its sign (a `-0` is an artefact of a product, not a reading).
 pub fn cell(v: f64) -> String {
-    if v.is_finite() {
+    if v == 0.0 {
+        "0".into()
+    } else if v.is_finite() {
         crate::scene::json::short_number(v)
     } else {
         String::new()

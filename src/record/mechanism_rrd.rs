@@ -1,4 +1,4 @@
-//! The Rerun recording of a contact-load run: the whole mechanism (issue 5), on the
+//! The Rerun recording of a contact-load run: the whole mechanism, on the
 //! `sim_time` and `step` timelines, with the blueprint of [`super::run_blueprint`].
 //!
 //! | path | what |
@@ -26,7 +26,7 @@ use rerun::{
 };
 
 use super::recording::{
-    FACE_HALF_LENGTH_MM, FORCE_N_PER_MM, SIM_TIME, STEP, SeriesColumns, SeriesSpec,
+    FACE_HALF_LENGTH_MM, FORCE_N_PER_MM, RecordRows, SIM_TIME, STEP, SeriesColumns, SeriesSpec,
     log_events_until, row_index, send_self_lock,
 };
 use crate::coupling::RunOutput;
@@ -43,9 +43,42 @@ const DRAWN_OUTPUT_STEPS_DEG: (f64, f64) = (0.5, 2.0);
 /// Length of the drawn follower face (m), centred where the lobe touches it.
 const DRAWN_FACE_LENGTH_M: f64 = 40e-3;
 
+/// The colour of each body's outline (RGB), in [`Body::ALL`]'s order: distinct hues,
+/// none of them the force arrows' magenta or the contact points' yellow.
+pub const BODY_COLOURS: [[u8; 3]; 5] = [
+    [235, 140, 30],  // camshaft: orange
+    [70, 130, 240],  // intermediate cam: blue
+    [170, 170, 170], // retainer: grey
+    [225, 45, 45],   // sprag cam: red
+    [60, 185, 90],   // tappet and valve: green
+];
+/// The label of each body on screen, in [`Body::ALL`]'s order.
+const BODY_LABELS: [&str; 5] = [
+    "camshaft",
+    "intermediate cam",
+    "retainer",
+    "sprag cam",
+    "tappet + valve",
+];
+/// The frame: slide guide and valve seat (dark grey).
+const FRAME_COLOUR: [u8; 3] = [120, 120, 120];
+/// Contact points (yellow).
+pub const CONTACT_COLOUR: [u8; 3] = [255, 215, 0];
+/// Force arrows (magenta, found by colour in the screenshot test).
+pub const FORCE_COLOUR: [u8; 3] = [255, 0, 255];
+/// Length of the scale bar (mm) and the force of the scale arrow (N).
+const SCALE_BAR: (f64, f64) = (10.0, 250.0);
+/// Where the labels of the small bodies go, from the body's position at the start
+/// (world, m): beside them, so that they do not cover each other.
+const LABEL_OFFSETS: [(Body, [f64; 2]); 3] = [
+    (Body::IntermediateCam, [-27e-3, -19e-3]),
+    (Body::Retainer, [7e-3, 16e-3]),
+    (Body::SpragCam, [16e-3, 4e-3]),
+];
+
 /// The contact run's own scalar series, after the common ones, in the order of its values.
 const OWN_SERIES: [SeriesSpec; 5] = [
-    ("self_lock/locked", None),
+    ("self_lock/locked", Some("locked (1) / free (0)")),
     ("self_lock/margin_mm", Some("lock margin (mm)")),
     ("plots/torque_nm/load_contact", Some("load, contact (N·m)")),
     ("plots/torque_nm/load_geometric", Some("load, F·x(θ) (N·m)")),
@@ -143,9 +176,8 @@ pub fn record_contact_run(
     scene: &Scene,
     ms: &MechanismSetup,
     out: &RunOutput,
-    record_every: usize,
+    rows: RecordRows,
 ) -> Result<(), rerun::RecordingStreamError> {
-    let every = record_every.max(1);
     let lever0 = out
         .rows
         .first()
@@ -153,15 +185,33 @@ pub fn record_contact_run(
     for (body, strips) in outlines(scene, ms, lever0).0.into_iter().enumerate() {
         rec.log_static(
             format!("mechanism/{}/outline", Body::ALL[body]),
-            &LineStrips2D::new(strips),
+            &LineStrips2D::new(strips)
+                .with_colors([BODY_COLOURS[body]])
+                .with_labels([BODY_LABELS[body]])
+                .with_show_labels(!LABEL_OFFSETS.iter().any(|(b, _)| *b == Body::ALL[body])),
         )?;
+    }
+    // The small bodies' labels, beside them.
+    if let Some(first) = out.rows.first() {
+        for (b, [dx, dy]) in LABEL_OFFSETS {
+            let p = first.reading.poses[b].p + Vec2::new(dx, dy);
+            let i = Body::ALL.iter().position(|x| *x == b).unwrap_or(0);
+            rec.log_static(
+                format!("mechanism/labels/{b}"),
+                &Points2D::new([mm(p)])
+                    .with_radii([0.01])
+                    .with_colors([BODY_COLOURS[i]])
+                    .with_labels([BODY_LABELS[i]])
+                    .with_show_labels(true),
+            )?;
+        }
     }
     let s = unit(ms.shift);
     let u = Vec2::new(-s.y, s.x);
     let half = FACE_HALF_LENGTH_MM * 1e-3;
     rec.log_static(
         "mechanism/retainer/face",
-        &LineStrips2D::new([segment(-u * half, u * half)]),
+        &LineStrips2D::new([segment(-u * half, u * half)]).with_colors([BODY_COLOURS[2]]),
     )?;
     // The slide guide: two rails along the shift direction beside the retainer, over
     // its travel; the valve seat: the seat face under the closed valve.
@@ -172,7 +222,8 @@ pub fn record_contact_run(
         &LineStrips2D::new([
             segment(a + u * (half + 1e-3), b + u * (half + 1e-3)),
             segment(a - u * (half + 1e-3), b - u * (half + 1e-3)),
-        ]),
+        ])
+        .with_colors([FRAME_COLOUR]),
     )?;
     let tappet0 = out
         .rows
@@ -190,7 +241,30 @@ pub fn record_contact_run(
                 Vec2::new(tappet0.x + 8e-3, seat_y),
                 Vec2::new(tappet0.x + 20e-3, seat_y),
             ),
-        ]),
+        ])
+        .with_colors([FRAME_COLOUR]),
+    )?;
+    // The scales, left of the valve seat: a bar of 10 mm and the arrow of 500 N.
+    let (bar_mm, arrow_n) = SCALE_BAR;
+    let corner = Vec2::new(tappet0.x - 35e-3, seat_y);
+    rec.log_static(
+        "mechanism/scale/length",
+        &LineStrips2D::new([segment(corner, corner + Vec2::new(bar_mm * 1e-3, 0.0))])
+            .with_colors([[255, 255, 255]])
+            .with_labels([format!("{bar_mm} mm")])
+            .with_show_labels(true),
+    )?;
+    let up = Vec2::new(0.0, arrow_n / FORCE_N_PER_MM * 1e-3);
+    let origin = corner + Vec2::new(0.0, 4e-3);
+    let tip = mm(origin + up);
+    let o = mm(origin);
+    rec.log_static(
+        "mechanism/scale/force",
+        &Arrows2D::from_vectors([[tip[0] - o[0], tip[1] - o[1]]])
+            .with_origins([o])
+            .with_colors([[255, 255, 255]])
+            .with_labels([format!("{arrow_n} N")])
+            .with_show_labels(true),
     )?;
     let mut series = SeriesColumns::new(&OWN_SERIES);
     series.log_names(rec)?;
@@ -204,9 +278,10 @@ pub fn record_contact_run(
     let (mut patch, mut patch_len, mut feet) = (Vec::new(), Vec::new(), Vec::new());
     let mut was_locked: Option<bool> = None;
     let mut events = out.events.iter().peekable();
+    super::recording::skip_events_before(&mut events, rows.from_s);
     for (k, (x, row)) in out.samples.iter().zip(&out.rows).enumerate() {
         let f = &row.reading;
-        if k % every != 0 && k != last {
+        if !rows.keep(k, x.t, last + 1) {
             continue;
         }
         rec.set_duration_secs(SIM_TIME, x.t);
@@ -279,6 +354,18 @@ pub fn record_contact_run(
             format!("contacts/{q}/points"),
             index(),
             Points2D::new(points[q].iter().copied()).columns(lengths[q].iter().copied())?,
+        )?;
+        rec.log_static(
+            format!("contacts/{q}/points"),
+            &Points2D::update_fields()
+                .with_colors([CONTACT_COLOUR])
+                .with_radii([0.6]),
+        )?;
+        rec.log_static(
+            format!("contacts/{q}/force"),
+            &Arrows2D::update_fields()
+                .with_colors([FORCE_COLOUR])
+                .with_radii([0.25]),
         )?;
         rec.send_columns(
             format!("contacts/{q}/force"),

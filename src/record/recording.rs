@@ -13,8 +13,9 @@ use crate::error::{Error, Result};
 use crate::geometry::{Contact, Support, Vec2};
 use crate::hydraulics::{Chamber, LPM_PER_M3_S};
 
-/// Scale of the force arrows: newtons per millimetre of arrow.
-pub const FORCE_N_PER_MM: f64 = 100.0;
+/// Scale of the force arrows: newtons per millimetre of arrow (the valve spring's
+/// 350 N at middle lift is a 14 mm arrow, as long as the tappet is wide).
+pub const FORCE_N_PER_MM: f64 = 25.0;
 
 /// Half-length of the drawn retainer face (mm).
 pub const FACE_HALF_LENGTH_MM: f64 = 12.0;
@@ -29,6 +30,33 @@ pub const RUN_APP_ID: &str = "vvl_run";
 
 /// The default port of a viewer's gRPC proxy.
 pub const VIEWER_PORT: u16 = 9876;
+
+/// Which output rows a recording keeps: every `every`-th row from `from_s` on, and
+/// always the last one. The viewer opens a recording at its first moment, so a
+/// recording from the middle of a valve event shows its contact forces at once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordRows {
+    /// Keep every `every`-th output row (1: all of them).
+    pub every: usize,
+    /// Keep no row before this time (s); the events before it are left out too.
+    pub from_s: f64,
+}
+
+impl Default for RecordRows {
+    fn default() -> Self {
+        Self {
+            every: 1,
+            from_s: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl RecordRows {
+    /// Whether row `k` of `n`, at time `t`, is recorded.
+    pub fn keep(&self, k: usize, t: f64, n: usize) -> bool {
+        k + 1 == n || (t >= self.from_s && k.is_multiple_of(self.every.max(1)))
+    }
+}
 
 /// Where a run's recording goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,8 +132,9 @@ pub fn flush_stream(rec: RecordingStream, addr: &str) -> Result<()> {
 }
 
 /// The layout an engineer wants for a run: the mechanism view large on the left with the
-/// lift and the pressures below it; swing, lock state, torques and (tabbed) the event log
-/// and flows on the right; side panels collapsed; the time panel on `sim_time`, paused,
+/// lift, the retainer position and the pressures below it; swing, lock margin, torques
+/// and (tabbed) the event log, lock state, flows and valve spool on the right, one
+/// quantity per plot; side panels collapsed; the time panel on `sim_time`, paused,
 /// with the first switch selected (command → response, or 0.5 s) and looping over it.
 pub fn run_blueprint(summary: &Summary) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::components::{LoopMode, PanelState, PlayState};
@@ -122,32 +151,39 @@ pub fn run_blueprint(summary: &Summary) -> rerun::blueprint::Blueprint {
             "/self_lock/patch",
             "/self_lock/foot",
         ]);
-    let lift = TimeSeriesView::new("valve lift, pivot (mm)")
-        .with_contents(["/plots/valve_lift_mm", "/plots/pivot_mm"]);
+    // One quantity (one unit) per plot.
+    let lift = TimeSeriesView::new("valve lift (mm)").with_contents(["/plots/valve_lift_mm"]);
+    let retainer =
+        TimeSeriesView::new("retainer position (mm)").with_contents(["/plots/retainer_mm"]);
     let pressures =
-        TimeSeriesView::new("pressures (MPa)").with_contents(["/plots/pressure_mpa/**"]);
+        TimeSeriesView::new("pressures (MPa gauge)").with_contents(["/plots/pressure_mpa_g/**"]);
     let swing = TimeSeriesView::new("swing (deg)").with_contents(["/plots/swing_deg"]);
-    let lock = TimeSeriesView::new("lock state, margin (mm)")
-        .with_contents(["/self_lock/locked", "/self_lock/margin_mm"]);
+    let margin = TimeSeriesView::new("lock margin (mm)").with_contents(["/self_lock/margin_mm"]);
+    let lock =
+        TimeSeriesView::new("lock state (1 locked, 0 free)").with_contents(["/self_lock/locked"]);
     let torques = TimeSeriesView::new("torques (N·m)").with_contents(["/plots/torque_nm/**"]);
-    let flows = TimeSeriesView::new("flows (l/min), valve")
-        .with_contents(["/plots/flow_lpm/**", "/plots/valve_mode"]);
+    let flows = TimeSeriesView::new("flows (l/min)").with_contents(["/plots/flow_lpm/**"]);
+    let spool = TimeSeriesView::new("valve spool (−1 high, 0 middle, +1 low)")
+        .with_contents(["/plots/valve_spool"]);
     let events = TextLogView::new("events").with_contents(["/events"]);
     let left = Vertical::new([
         ContainerLike::from(mechanism),
         ContainerLike::from(Horizontal::new([
             ContainerLike::from(lift),
+            ContainerLike::from(retainer),
             ContainerLike::from(pressures),
         ])),
     ])
     .with_row_shares([3.0, 2.0]);
     let right = Vertical::new([
         ContainerLike::from(swing),
-        ContainerLike::from(lock),
+        ContainerLike::from(margin),
         ContainerLike::from(torques),
         ContainerLike::from(Tabs::new([
             ContainerLike::from(events),
+            ContainerLike::from(lock),
             ContainerLike::from(flows),
+            ContainerLike::from(spool),
         ])),
     ]);
     let root = Horizontal::new([ContainerLike::from(left), ContainerLike::from(right)])
@@ -167,6 +203,14 @@ pub fn run_blueprint(summary: &Summary) -> rerun::blueprint::Blueprint {
         .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
         .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
         .with_time_panel(time)
+}
+
+/// Skips the events before `from_s` (the recording starts there).
+pub(super) fn skip_events_before<'a>(
+    events: &mut std::iter::Peekable<impl Iterator<Item = &'a Event>>,
+    from_s: f64,
+) {
+    while events.next_if(|e| e.t_s < from_s).is_some() {}
 }
 
 /// Logs the run's events up to time `t` (all of them for `t = ∞`) to `events`.
@@ -204,19 +248,41 @@ pub(super) type SeriesSpec = (&'static str, Option<&'static str>);
 /// The scalar series of every run recording, in the order of [`sample_values`].
 pub(super) const SAMPLE_SERIES: [SeriesSpec; 13] = [
     ("plots/swing_deg", Some("swing (deg)")),
-    ("plots/pivot_mm", Some("pivot (mm)")),
+    ("plots/retainer_mm", Some("retainer (mm)")),
     ("plots/valve_lift_mm", Some("valve lift (mm)")),
-    ("plots/pressure_mpa/a1", Some("a1 (MPa)")),
-    ("plots/pressure_mpa/a2", Some("a2 (MPa)")),
-    ("plots/pressure_mpa/b1", Some("b1 (MPa)")),
-    ("plots/pressure_mpa/b2", Some("b2 (MPa)")),
+    ("plots/pressure_mpa_g/a1", Some("a1 (MPa gauge)")),
+    ("plots/pressure_mpa_g/a2", Some("a2 (MPa gauge)")),
+    ("plots/pressure_mpa_g/b1", Some("b1 (MPa gauge)")),
+    ("plots/pressure_mpa_g/b2", Some("b2 (MPa gauge)")),
     ("plots/torque_nm/drive", Some("drive (N·m)")),
     ("plots/flow_lpm/A", Some("port A (l/min)")),
     ("plots/flow_lpm/B", Some("port B (l/min)")),
     ("plots/flow_lpm/C", Some("port C (l/min)")),
     ("plots/flow_lpm/leak", Some("leakage a→b (l/min)")),
-    ("plots/valve_mode", Some("spool (−1 high … +1 low)")),
+    ("plots/valve_spool", Some("spool (−1 high … +1 low)")),
 ];
+
+/// The colour of a series that shares its plot with others, so that each line of a plot
+/// has its own: the chambers a1, a2 blue and cyan, b1, b2 red and orange; the drive
+/// torque green, the load torques yellow, magenta and white; the flows of ports A, B, C
+/// and the leakage blue, red, green and grey.
+pub(super) fn series_colour(path: &str) -> Option<[u8; 3]> {
+    Some(match path.rsplit('/').next()? {
+        "a1" => [70, 130, 240],
+        "a2" => [0, 210, 230],
+        "b1" => [230, 60, 60],
+        "b2" => [245, 150, 40],
+        "drive" => [60, 190, 90],
+        "load_contact" => [255, 0, 255],
+        "load_geometric" => [240, 220, 40],
+        "load_power" => [235, 235, 235],
+        "A" => [70, 130, 240],
+        "B" => [230, 60, 60],
+        "C" => [60, 190, 90],
+        "leak" => [160, 160, 160],
+        _ => return None,
+    })
+}
 
 /// The values of [`SAMPLE_SERIES`] for one row.
 pub(super) fn sample_values(x: &Sample) -> [f64; 13] {
@@ -253,14 +319,19 @@ impl SeriesColumns {
         Self { specs, columns }
     }
 
-    /// Logs each named series' name (static).
+    /// Logs each named series' name (static), and its colour where several share a
+    /// plot ([`series_colour`]).
     pub fn log_names(
         &self,
         rec: &RecordingStream,
     ) -> std::result::Result<(), rerun::RecordingStreamError> {
         for (path, name) in &self.specs {
             if let Some(name) = name {
-                rec.log_static(*path, &SeriesLines::new().with_names([*name]))?;
+                let mut lines = SeriesLines::new().with_names([*name]);
+                if let Some(c) = series_colour(path) {
+                    lines = lines.with_colors([c]);
+                }
+                rec.log_static(*path, &lines)?;
             }
         }
         Ok(())
@@ -315,6 +386,21 @@ pub(super) fn send_self_lock(
         "self_lock/foot",
         index(),
         rerun::Points2D::new(feet).columns_of_unit_batches()?,
+    )?;
+    // The patch cyan, the foot white: apart from the bodies, contacts and forces.
+    for path in also.iter().copied().chain(["self_lock/patch"]) {
+        rec.log_static(
+            path,
+            &rerun::Points2D::update_fields()
+                .with_colors([[0, 220, 220]])
+                .with_radii([0.5]),
+        )?;
+    }
+    rec.log_static(
+        "self_lock/foot",
+        &rerun::Points2D::update_fields()
+            .with_colors([[255, 255, 255]])
+            .with_radii([0.7]),
     )?;
     Ok(())
 }

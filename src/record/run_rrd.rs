@@ -7,26 +7,26 @@ use std::path::Path;
 use rerun::RecordingStream;
 
 use super::recording::{
-    RUN_APP_ID, RecordTarget, connect_stream, finish_recording, flush_stream, open_recording,
-    run_blueprint,
+    RUN_APP_ID, RecordRows, RecordTarget, connect_stream, finish_recording, flush_stream,
+    open_recording, run_blueprint,
 };
 use crate::coupling::{RunOutput, Summary};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 
-/// Records a run to `target`, every `record_every`-th output row.
+/// Records a run to `target`: the output rows `rows` keeps.
 pub fn record_run_to(
     target: &RecordTarget,
     scene: &Scene,
     out: &RunOutput,
     summary: &Summary,
-    record_every: usize,
+    rows: RecordRows,
 ) -> Result<()> {
     let rec_id = format!("run-{}", scene.setup.name);
     match target {
         RecordTarget::File(path) => {
             let (rec, staged) = open_recording(RUN_APP_ID, &rec_id, path)?;
-            record_run(&rec, scene, out, summary, record_every).map_err(|e| Error::Record {
+            record_run(&rec, scene, out, summary, rows).map_err(|e| Error::Record {
                 path: path.clone(),
                 message: e.to_string(),
             })?;
@@ -34,7 +34,7 @@ pub fn record_run_to(
         }
         RecordTarget::Connect(addr) => {
             let rec = connect_stream(RUN_APP_ID, rec_id, addr)?;
-            record_run(&rec, scene, out, summary, record_every).map_err(|e| Error::Record {
+            record_run(&rec, scene, out, summary, rows).map_err(|e| Error::Record {
                 path: addr.into(),
                 message: e.to_string(),
             })?;
@@ -55,7 +55,7 @@ pub fn record_run_file(
         scene,
         out,
         summary,
-        1,
+        RecordRows::default(),
     )
 }
 
@@ -66,7 +66,7 @@ pub fn record_run(
     scene: &Scene,
     out: &RunOutput,
     summary: &Summary,
-    record_every: usize,
+    rows: RecordRows,
 ) -> std::result::Result<(), rerun::RecordingStreamError> {
     run_blueprint(summary).send(
         rec,
@@ -101,8 +101,8 @@ pub fn record_run(
         rec.log_static("profile_check", &rerun::TextDocument::new(text))?;
     }
     if out.rows.is_empty() {
-        super::table_rrd::record_table_run(rec, scene, out, record_every)
+        super::table_rrd::record_table_run(rec, scene, out, rows)
     } else {
-        super::mechanism_rrd::record_contact_run(rec, scene, &scene.mechanism, out, record_every)
+        super::mechanism_rrd::record_contact_run(rec, scene, &scene.mechanism, out, rows)
     }
 }

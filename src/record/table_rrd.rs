@@ -12,11 +12,11 @@
 //! | `self_lock/foot` | Points2D: `h·s` |
 //! | `self_lock/locked` | Scalars 0/1, and a StateChange (`locked`/`free`) when it changes |
 //! | `self_lock/margin_mm` | Scalars |
-//! | `plots/swing_deg`, `plots/pivot_mm`, `plots/valve_lift_mm` | Scalars |
-//! | `plots/pressure_mpa/{a1,a2,b1,b2}` | Scalars |
+//! | `plots/swing_deg`, `plots/retainer_mm`, `plots/valve_lift_mm` | Scalars |
+//! | `plots/pressure_mpa_g/{a1,a2,b1,b2}` | Scalars |
 //! | `plots/torque_nm/{drive,load_geometric}` | Scalars (the table load is geometric) |
 //! | `plots/flow_lpm/{A,B,C,leak}` | Scalars |
-//! | `plots/valve_mode` | Scalars: spool position (−1 high, 0 middle, +1 low) |
+//! | `plots/valve_spool` | Scalars: spool position (−1 high, 0 middle, +1 low) |
 //! | `events` | TextLog: mode commands, check valve, lock reached, cavitation |
 //!
 //! The table load model has no mechanism bodies, so only the sprag cam and the retainer
@@ -28,7 +28,7 @@ use rerun::{
 };
 
 use super::recording::{
-    FACE_HALF_LENGTH_MM, FORCE_N_PER_MM, SIM_TIME, STEP, SeriesColumns, contact_patch,
+    FACE_HALF_LENGTH_MM, FORCE_N_PER_MM, RecordRows, SIM_TIME, STEP, SeriesColumns, contact_patch,
     log_events_until, mm, row_index, send_self_lock,
 };
 use crate::coupling::RunOutput;
@@ -50,9 +50,8 @@ pub fn record_table_run(
     rec: &RecordingStream,
     scene: &Scene,
     out: &RunOutput,
-    record_every: usize,
+    rows: RecordRows,
 ) -> Result<(), rerun::RecordingStreamError> {
-    let every = record_every.max(1);
     let chk = &scene.check;
     let mut strip: Vec<[f32; 2]> = scene
         .profile
@@ -64,7 +63,13 @@ pub fn record_table_run(
     if let Some(&first) = strip.first() {
         strip.push(first);
     }
-    rec.log_static("mechanism/sprag_cam/outline", &LineStrips2D::new([strip]))?;
+    rec.log_static(
+        "mechanism/sprag_cam/outline",
+        &LineStrips2D::new([strip])
+            .with_colors([super::mechanism_rrd::BODY_COLOURS[3]])
+            .with_labels(["sprag cam"])
+            .with_show_labels(true),
+    )?;
     let mut series = SeriesColumns::new(&OWN_SERIES);
     series.log_names(rec)?;
     let shift = chk.params.shift;
@@ -77,9 +82,10 @@ pub fn record_table_run(
     let t = Vec2::new(-s.y, s.x);
     let corners = chk.map.corners();
     let mut events = out.events.iter().peekable();
+    super::recording::skip_events_before(&mut events, rows.from_s);
     let last = out.samples.len().saturating_sub(1);
     for (k, x) in out.samples.iter().enumerate() {
-        if k % every != 0 && k != last {
+        if !rows.keep(k, x.t, last + 1) {
             continue;
         }
         rec.set_duration_secs(SIM_TIME, x.t);

@@ -15,9 +15,9 @@ use crate::hydraulics::{
 #[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawHydraulics {
-    supply_pressure_mpa: f64,
+    supply_pressure_mpa_g: f64,
     feed_orifice_diameter_mm: f64,
-    tank_pressure_mpa: f64,
+    tank_pressure_mpa_g: f64,
     oil_temperature_c: f64,
     clearance_axial_um: f64,
     clearance_radial_um: f64,
@@ -126,8 +126,8 @@ pub(super) struct Hydraulics {
 
 pub(super) fn build(v: &Validator, h: &RawHydraulics, g: &Geometry) -> Result<Hydraulics> {
     let ps = v.positive(
-        "hydraulics.supply_pressure_mpa",
-        h.supply_pressure_mpa,
+        "hydraulics.supply_pressure_mpa_g",
+        h.supply_pressure_mpa_g,
         10.0,
     )? * 1e6;
     let feed = v.positive(
@@ -136,14 +136,14 @@ pub(super) fn build(v: &Validator, h: &RawHydraulics, g: &Geometry) -> Result<Hy
         100.0,
     )? * 1e-3;
     let pt = v.range(
-        "hydraulics.tank_pressure_mpa",
-        h.tank_pressure_mpa,
+        "hydraulics.tank_pressure_mpa_g",
+        h.tank_pressure_mpa_g,
         -0.05,
         1.0,
     )? * 1e6;
     if pt >= ps {
         return Err(v.err(
-            "hydraulics.tank_pressure_mpa",
+            "hydraulics.tank_pressure_mpa_g",
             "must be below the supply pressure",
         ));
     }

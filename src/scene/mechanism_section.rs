@@ -1,5 +1,5 @@
 //! The scene's `mechanism` section: the rapier mechanism of the contact load model
-//! (issue 4), every parameter a scene key with its unit in the name.
+//!, every parameter a scene key with its unit in the name.
 //!
 //! ```json
 //! "mechanism": {

@@ -132,16 +132,8 @@ impl Scene {
             .iter()
             .map(|p| InputHash {
                 path: p.to_string_lossy().into_owned(),
-                sha256: std::fs::read(p).map_or_else(
-                    |e| format!("unreadable: {e}"),
-                    |bytes| {
-                        use sha2::Digest as _;
-                        sha2::Sha256::digest(&bytes)
-                            .iter()
-                            .map(|b| format!("{b:02x}"))
-                            .collect()
-                    },
-                ),
+                sha256: std::fs::read(p)
+                    .map_or_else(|e| format!("unreadable: {e}"), |b| sha256_hex(&b)),
             })
             .collect();
         Provenance {
@@ -323,4 +315,13 @@ fn build(v: &Validator, raw: &RawScene, profile: &Profile) -> Result<(RunSetup, 
         response_band: sim.response_band,
     };
     Ok((setup, chk))
+}
+
+/// SHA-256 of `bytes` as lower-case hex (64 characters).
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest as _;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }

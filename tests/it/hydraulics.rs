@@ -266,9 +266,9 @@ fn check_valve_holds_the_rotor_against_a_reverse_load_above_supply() {
         last.torque_load
     );
     assert!(
-        s.peak_pressures_mpa[2] * 1e6 > ps * 1.5,
+        s.peak_chamber_pressures_mpa_g.b1 * 1e6 > ps * 1.5,
         "b1 peak {} MPa",
-        s.peak_pressures_mpa[2]
+        s.peak_chamber_pressures_mpa_g.b1
     );
     assert!(last.check < 0.01, "check valve opening {}", last.check);
     let moved = last.theta.to_degrees() - 30.0;

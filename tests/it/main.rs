@@ -5,6 +5,7 @@ mod bounds;
 mod cli;
 mod closed_forms;
 mod common;
+mod docs;
 mod fuzz_corpus;
 mod golden;
 mod hydraulics;

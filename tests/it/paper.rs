@@ -40,7 +40,7 @@ fn reference_runs() -> &'static Vec<(f64, &'static str, Summary)> {
                 .map(|&(p, model)| {
                     s.spawn(move || {
                         let (_, out, summary) = run(&[
-                            format!("hydraulics.supply_pressure_mpa={p}"),
+                            format!("hydraulics.supply_pressure_mpa_g={p}"),
                             format!("load.model=\"{model}\""),
                         ]);
                         assert!(
@@ -69,7 +69,7 @@ fn single_step(from: &str, to: &str) -> bool {
 #[test]
 fn the_stalled_rotor_delivers_the_papers_torque_at_0_1_mpa() {
     let sc = reference(&[format!(
-        "hydraulics.supply_pressure_mpa={TORQUE_PRESSURE_MPA}"
+        "hydraulics.supply_pressure_mpa_g={TORQUE_PRESSURE_MPA}"
     )]);
     let st = stalled_torque(&sc).unwrap();
     eprintln!("{st:?}");
@@ -114,7 +114,10 @@ fn the_lift_holds_through_every_valve_event_once_locked_at_0_2_and_0_1_mpa() {
         let m = s.mechanism.as_ref().unwrap();
         assert_eq!(m.valve_separations, 0, "{p} MPa");
         // The three levels are clearly different and near the design's 6 / 3.5 / 1.5 mm.
-        for (level, want) in m.levels_mm.iter().zip([6.0, 3.5, 1.5]) {
+        for (level, want) in [m.levels_mm.high, m.levels_mm.middle, m.levels_mm.low]
+            .iter()
+            .zip([6.0, 3.5, 1.5])
+        {
             assert!(
                 (level - want).abs() < 0.1,
                 "level {level} mm, design {want} mm"
@@ -154,10 +157,11 @@ fn the_lift_holds_through_every_valve_event_once_locked_at_0_2_and_0_1_mpa() {
                 }
             }
             // The measured lift held at the end of the window is the level of the lock.
-            let level = m.levels_mm[["high", "middle", "low"]
-                .iter()
-                .position(|&l| l == w.to)
-                .unwrap()];
+            let level = match w.to {
+                "high" => m.levels_mm.high,
+                "middle" => m.levels_mm.middle,
+                _ => m.levels_mm.low,
+            };
             let held = w.lift_held_mm.unwrap();
             assert!(
                 (held - level).abs() < 0.02 * level,

@@ -24,7 +24,9 @@ fn summary_json_has_the_documented_keys() {
     let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     for k in [
         "switches",
-        "peak_pressure_mpa",
+        "peak_pressure_mpa_g",
+        "peak_chamber_pressures_mpa_g",
+        "min_pressure_mpa_g",
         "cavitation_s",
         "check_valve_closures",
         "integrator",
@@ -68,7 +70,10 @@ fn a_switch_not_reached_fails_the_verdict_and_exits_1_under_require_reached() {
     assert_eq!(v["pass"], false, "{v}");
     assert_eq!(v["switches"], 2);
     assert_eq!(v["reached"], 1);
-    assert_eq!(v["not_reached"], serde_json::json!(["low→middle at 0.1 s"]));
+    assert_eq!(
+        v["not_reached"],
+        serde_json::json!([{"from": "low", "to": "middle", "t_command_s": 0.1}])
+    );
     assert!(v["text"].as_str().unwrap().starts_with("FAIL"), "{v}");
     assert_eq!(s["switches"][0]["reached"], false);
     assert_eq!(s["switches"][1]["reached"], true);
@@ -114,11 +119,13 @@ fn csv_has_the_columns_and_one_row_per_output_step() {
         "t_s",
         "swing_deg",
         "valve_lift_mm",
-        "pivot_mm",
-        "p_a1_mpa",
-        "p_a2_mpa",
-        "p_b1_mpa",
-        "p_b2_mpa",
+        "crank_deg",
+        "cycle",
+        "retainer_mm",
+        "p_a1_mpa_g",
+        "p_a2_mpa_g",
+        "p_b1_mpa_g",
+        "p_b2_mpa_g",
         "torque_drive_nm",
         "torque_load_nm",
         "mode",
@@ -133,6 +140,25 @@ fn csv_has_the_columns_and_one_row_per_output_step() {
     let mode = header.iter().position(|&c| c == "mode").unwrap();
     assert_eq!(rows[0][mode], "low");
     assert_eq!(rows.last().unwrap()[mode], "middle");
+    // The crank angle stays within its 720° cycle; the cycle counter counts on.
+    let (crank, cycle) = (
+        header.iter().position(|&c| c == "crank_deg").unwrap(),
+        header.iter().position(|&c| c == "cycle").unwrap(),
+    );
+    let mut cycles = std::collections::BTreeSet::new();
+    for r in &rows {
+        let phi: f64 = r[crank].parse().unwrap();
+        assert!((0.0..720.0).contains(&phi), "crank {phi}°");
+        let t: f64 = r[0].parse().unwrap();
+        let k: i64 = r[cycle].parse().unwrap();
+        // 2000 rpm: 12 000 °/s of crank.
+        assert!(
+            (k as f64 * 720.0 + phi - 12_000.0 * t).abs() < 1e-6,
+            "{t} s: cycle {k}, {phi}°"
+        );
+        cycles.insert(k);
+    }
+    assert_eq!(cycles.len(), 3, "0.15 s at 2000 rpm: 2.5 cycles");
 }
 
 #[test]
@@ -166,7 +192,7 @@ fn set_overrides_change_the_run() {
         s["switches"][0]["response_s"].as_f64().unwrap()
     };
     let base = get(&[]);
-    let strong = get(&["--set", "hydraulics.supply_pressure_mpa=0.3"]);
+    let strong = get(&["--set", "hydraulics.supply_pressure_mpa_g=0.3"]);
     assert!(
         strong < base,
         "0.3 MPa ({strong} s) must switch faster than 0.2 MPa ({base} s)"
@@ -252,7 +278,7 @@ fn bad_scene_files_name_the_file_and_place() {
         ),
         (
             "unknown.json",
-            text.replace("\"tank_pressure_mpa\"", "\"tank_pressure_bar\""),
+            text.replace("\"tank_pressure_mpa_g\"", "\"tank_pressure_bar\""),
             vec!["unknown.json", "hydraulics", "tank_pressure_bar"],
         ),
         (
@@ -379,19 +405,19 @@ fn run_recording_reads_back_and_matches_the_csv() {
         "self_lock/locked",
         "self_lock/margin_mm",
         "plots/valve_lift_mm",
-        "plots/pivot_mm",
+        "plots/retainer_mm",
         "plots/swing_deg",
-        "plots/pressure_mpa/a1",
-        "plots/pressure_mpa/a2",
-        "plots/pressure_mpa/b1",
-        "plots/pressure_mpa/b2",
+        "plots/pressure_mpa_g/a1",
+        "plots/pressure_mpa_g/a2",
+        "plots/pressure_mpa_g/b1",
+        "plots/pressure_mpa_g/b2",
         "plots/torque_nm/drive",
         "plots/torque_nm/load_geometric",
         "plots/flow_lpm/A",
         "plots/flow_lpm/B",
         "plots/flow_lpm/C",
         "plots/flow_lpm/leak",
-        "plots/valve_mode",
+        "plots/valve_spool",
         "events",
     ] {
         assert!(ents.contains_key(p), "missing {p}");
@@ -533,16 +559,16 @@ fn mechanism_recording_has_every_body_and_contact_pair() {
         "self_lock/locked",
         "self_lock/margin_mm",
         "plots/valve_lift_mm",
-        "plots/pivot_mm",
+        "plots/retainer_mm",
         "plots/swing_deg",
-        "plots/pressure_mpa/a1",
-        "plots/pressure_mpa/b2",
+        "plots/pressure_mpa_g/a1",
+        "plots/pressure_mpa_g/b2",
         "plots/torque_nm/drive",
         "plots/torque_nm/load_contact",
         "plots/torque_nm/load_geometric",
         "plots/torque_nm/load_power",
         "plots/flow_lpm/leak",
-        "plots/valve_mode",
+        "plots/valve_spool",
         "events",
     ] {
         paths.push(p.to_string());
@@ -807,7 +833,7 @@ fn a_profile_that_cannot_lock_with_the_scenes_geometry_is_refused_unless_allowed
     for e in [
         "sprag_profile",
         "fails the self-lock check",
-        "lock_at_min_offset_deg",
+        "lock_at_high_offset_deg",
         "allow_invalid_profile",
     ] {
         assert!(r.stderr.contains(e), "`{e}` not in {}", r.stderr);
@@ -864,7 +890,7 @@ fn a_profile_that_cannot_lock_with_the_scenes_geometry_is_refused_unless_allowed
     assert_eq!(s["profile_check"]["valid"], false);
     let failed = s["profile_check"]["failed_checks"].as_array().unwrap();
     assert!(
-        failed.iter().any(|c| c == "lock_at_min_offset_deg"),
+        failed.iter().any(|c| c == "lock_at_high_offset_deg"),
         "{failed:?}"
     );
     // The reference itself passes.
@@ -872,6 +898,16 @@ fn a_profile_that_cannot_lock_with_the_scenes_geometry_is_refused_unless_allowed
     let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     assert_eq!(s["profile_check"]["valid"], true);
     assert_eq!(s["profile_check"]["failed_checks"], serde_json::json!([]));
+}
+
+#[test]
+fn a_recording_from_a_time_outside_the_run_is_refused() {
+    for t in ["7", "-1", "NaN"] {
+        let flag = format!("--record-from={t}");
+        let r = run_args(&[&flag, "--rrd", "/tmp/never-written.rrd"]);
+        assert_eq!(r.code, 2, "--record-from {t}: {}", r.stderr);
+        assert!(r.stderr.contains("--record-from"), "{}", r.stderr);
+    }
 }
 
 #[test]
@@ -895,6 +931,7 @@ fn every_csv_cell_round_trips_and_is_at_most_25_characters() {
         rows += 1;
         for c in line.split(',') {
             assert!(c.len() <= 25, "a {}-character cell: {c}", c.len());
+            assert_ne!(c, "-0", "a signed zero");
             if let Ok(x) = c.parse::<f64>() {
                 // The canonical shortest form: the text is what the f64 prints as.
                 assert_eq!(vvl::record::cell(x), c, "not the shortest round-trip form");
@@ -916,6 +953,7 @@ fn every_csv_cell_round_trips_and_is_at_most_25_characters() {
     assert_eq!(vvl::record::cell(0.25), "0.25");
     assert_eq!(vvl::record::cell(1500.0), "1500");
     assert_eq!(vvl::record::cell(f64::NAN), "");
+    assert_eq!(vvl::record::cell(-0.0), "0");
 }
 
 #[test]
@@ -926,7 +964,7 @@ fn the_summarys_effective_scene_reproduces_the_run() {
         "--set",
         "sim.t_end_s=1.5",
         "--set",
-        "hydraulics.supply_pressure_mpa=0.15",
+        "hydraulics.supply_pressure_mpa_g=0.15",
         "--csv",
         csv_a.to_str().unwrap(),
         "--out",
@@ -947,7 +985,7 @@ fn the_summarys_effective_scene_reproduces_the_run() {
         serde_json::json!([
             "load.model=\"table\"",
             "sim.t_end_s=1.5",
-            "hydraulics.supply_pressure_mpa=0.15"
+            "hydraulics.supply_pressure_mpa_g=0.15"
         ])
     );
     let inputs = p["inputs"].as_array().unwrap();
@@ -957,6 +995,16 @@ fn the_summarys_effective_scene_reproduces_the_run() {
         assert_eq!(h.len(), 64, "{i}");
         assert!(h.chars().all(|c| c.is_ascii_hexdigit()));
     }
+    // The CSV's provenance beside it, tied to it by its hash.
+    let side: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("a.csv.provenance.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        side["csv_sha256"],
+        vvl::scene::sha256_hex(&std::fs::read(&csv_a).unwrap())
+    );
+    assert_eq!(side["provenance"], a["provenance"]);
     // Saved anywhere, the effective scene runs as is, and gives the same rows and the
     // same summary but for the provenance.
     let elsewhere = tempdir();
@@ -1030,7 +1078,7 @@ fn vvl_diff_of_a_run_against_itself_is_empty_and_names_the_switches_that_moved()
             "--set",
             "sim.t_end_s=1.4",
             "--set",
-            &format!("hydraulics.supply_pressure_mpa={p}"),
+            &format!("hydraulics.supply_pressure_mpa_g={p}"),
             "--out",
             json.to_str().unwrap(),
             "--csv",
