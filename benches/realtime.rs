@@ -1,5 +1,5 @@
-//! Real-time factor of the reference mechanism with the contact load (issue 4), and
-//! what friction costs (issue 11).
+//! Real-time factor of the reference mechanism with the contact load, what friction
+//! costs, and what the quiet step saves.
 //!
 //! `cargo bench --bench realtime` runs `scenes/reference.json` for 1 s of simulated time
 //! (the low → middle switch and its valve events) at the scene's mechanical step (the
@@ -8,8 +8,8 @@
 //! (the coupled step's named phases), the cost of the
 //! recording (an .rrd of every row, to a temporary file), the same run with every
 //! friction coefficient set to 0 (friction adds a tangential row per contact point to
-//! the solver: the ratio is its cost), and the table-load run of the same scene for
-//! comparison.
+//! the solver: the ratio is its cost), the same run with the fine step throughout (no
+//! quiet step), and the table-load run of the same scene for comparison.
 
 use std::time::Instant;
 
@@ -49,6 +49,15 @@ fn main() {
             .chain(["mechanism.friction.slide_guide=0".to_string()]),
     );
     let (wall_free, _, _) = best_of_three(&load_scene(&path, &frictionless).expect("scene"));
+    let fine_throughout = load_scene(
+        &path,
+        &[
+            format!("sim.t_end_s={t_sim}"),
+            format!("mechanism.quiet_step_s={}", scene.mechanism.rig.dt),
+        ],
+    )
+    .expect("scene");
+    let (wall_fine, _, _) = best_of_three(&fine_throughout);
     let summary = summarise_scene(&scene, &out);
     let dir = tempfile::tempdir().expect("tempdir");
     let rrd = dir.path().join("bench.rrd");
@@ -80,6 +89,11 @@ fn main() {
     println!(
         "without friction (every μ = 0): {wall_free:.3} s wall; friction costs {:+.1} % of the run's wall time",
         100.0 * (wall / wall_free - 1.0)
+    );
+    println!(
+        "the fine step throughout (no quiet step): {wall_fine:.3} s wall, real-time factor {:.3}; the quiet step saves {:.1} %",
+        t_sim / wall_fine,
+        100.0 * (1.0 - wall / wall_fine)
     );
     println!(
         "table load, same scene: {wall_table:.3} s wall, real-time factor {:.1}",

@@ -213,13 +213,17 @@ pub fn stalled_torque(scene: &Scene) -> Result<StalledTorque> {
 }
 
 /// The calibration schedule: low → middle → high, [`COMMAND_INTERVAL_S`] apart, at
-/// [`TARGET_RPM`], with the contact load.
+/// [`TARGET_RPM`], with the contact load and the fine step throughout (no quiet step:
+/// the calibration is of the physical parameters against the model at its most
+/// accurate; the quiet step is checked against the fine step to 0.1 % by a test, but
+/// the objective is flat enough in port C that 0.1 % moves its optimum by 0.01 mm).
 pub fn schedule_sets() -> Vec<String> {
     let t1 = 0.1;
     let t2 = t1 + COMMAND_INTERVAL_S;
     vec![
         format!("engine.crank_speed_rpm={TARGET_RPM}"),
         "load.model=\"contact\"".into(),
+        "mechanism.quiet_step_s=null".into(),
         "control.initial_mode=\"low\"".into(),
         format!(
             "control.schedule=[{{\"t_s\":{t1},\"mode\":\"middle\"}},{{\"t_s\":{t2},\"mode\":\"high\"}}]"

@@ -1,8 +1,9 @@
 //! The coupled run with the contact load model: the hydraulic actuator drives
 //! the sprag cam of the rapier mechanism, whose contacts produce the load.
 //!
-//! [`Coupled::step`] is one mechanical step of length `dt` (`mechanism.step_s`), in
-//! these phases, each timed in [`PhaseSeconds`]:
+//! [`Coupled::step`] is one mechanical step of length `dt` (`mechanism.step_s`; where
+//! the valve train is quiet, `mechanism.quiet_step_s`, see [`QuietPhase`]), in these
+//! phases, each timed in [`PhaseSeconds`]:
 //!
 //! 1. **controls** — mode commands due by now go to the valve (and become events);
 //! 2. **hydraulics** — the actuator advances over `dt` with the sprag body's θ, θ' held
@@ -33,6 +34,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::quiet::QuietPhase;
 use super::run::{
     Divergence, Event, EventDetector, EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup,
     Sample, VALVE_OPEN_M, diagnose_integrator, limits,
@@ -61,6 +63,14 @@ pub struct StepOutcome {
     pub stop: Option<Divergence>,
 }
 
+/// Fastest swing speed at which a step may be quiet (rad/s): the sprag cam at rest in
+/// its commanded lock (the swing within the response band of the commanded mode's lock
+/// is asked too, so that the start of a switch, before the rotor moves, is not quiet). While the actuator drives the cam the hydraulics and the rotor are coupled
+/// too stiffly for a longer step (trapped oil behind the closed check valve, the
+/// hydraulic damping): measured on the reference, a quiet step during the switches
+/// moved the middle → high response by 11 % and made the check valve chatter.
+pub const QUIET_SWING_SPEED_RAD_S: f64 = 0.05;
+
 /// The coupled model's state.
 pub struct Coupled<'a> {
     setup: &'a RunSetup,
@@ -70,8 +80,16 @@ pub struct Coupled<'a> {
     pub actuator: Actuator,
     mode: Mode,
     next_command: usize,
+    /// Fine steps (`mechanism.step_s`) taken.
     steps: usize,
     per_row: usize,
+    /// Fine steps of the whole run.
+    n_steps: usize,
+    /// The lobe's base circle, with the quiet step ([`QuietPhase`]); None with the quiet
+    /// step off.
+    quiet: Option<(QuietPhase, u64)>,
+    /// Steps taken with the quiet step.
+    pub quiet_steps: usize,
     last_out: Option<CircuitOutput>,
     last_drive: f64,
     separated: bool,
@@ -112,6 +130,9 @@ impl<'a> Coupled<'a> {
             reading,
         };
         let per_row = (setup.output_step / mech.setup().rig.dt).round().max(1.0) as usize;
+        let n_steps = (setup.t_end / mech.setup().rig.dt).round() as usize;
+        let q = mech.setup().quiet_multiple;
+        let quiet = (q > 1).then_some((QuietPhase, q));
         let first = sample(setup, &actuator, setup.initial_mode, None, 0.0, &row);
         let model = Self {
             setup,
@@ -122,6 +143,9 @@ impl<'a> Coupled<'a> {
             next_command: 0,
             steps: 0,
             per_row,
+            n_steps,
+            quiet,
+            quiet_steps: 0,
             last_out: None,
             last_drive: 0.0,
             separated: false,
@@ -140,6 +164,48 @@ impl<'a> Coupled<'a> {
         self.mech.t
     }
 
+    /// Whether every fine step of the run is done.
+    pub fn finished(&self) -> bool {
+        self.steps >= self.n_steps
+    }
+
+    /// The next step's length in fine steps: the quiet step where it starts on its own
+    /// grid, fits the run, holds no command, starts with the valve seated and the lobe
+    /// stays on its base circle over it ([`QuietPhase`]); else 1.
+    fn step_multiple(&self) -> u64 {
+        let Some((phase, q)) = &self.quiet else {
+            return 1;
+        };
+        let q = *q as usize;
+        let dt = self.mech.setup().rig.dt;
+        let t0 = self.steps as f64 * dt;
+        let t1 = (self.steps + q) as f64 * dt;
+        let command_inside = self
+            .setup
+            .schedule
+            .get(self.next_command)
+            .is_some_and(|c| c.t_s < t1 + COMMAND_TIME_TOLERANCE_S);
+        if !self.steps.is_multiple_of(q)
+            || self.steps + q > self.n_steps
+            || command_inside
+            || self.separated
+            || self.previous.valve_lift > 0.1 * VALVE_OPEN_M
+            || self.mech.sprag_state().1.abs() > QUIET_SWING_SPEED_RAD_S
+            || (self.mech.sprag_state().0 - self.setup.target(self.mode)).abs()
+                > self.setup.response_band
+        {
+            return 1;
+        }
+        let ms = self.mech.setup();
+        let psi = self.mech.lever_angle();
+        let pivot = ms.pivot_at(self.mech.retainer_h());
+        if phase.valve_stays_closed(ms, pivot, psi, t0, t1) {
+            q as u64
+        } else {
+            1
+        }
+    }
+
     /// One mechanical step: the phases of the module docs, top to bottom.
     pub fn step(&mut self) -> StepOutcome {
         let mut clock = Instant::now();
@@ -149,6 +215,10 @@ impl<'a> Coupled<'a> {
             clock = now;
         };
         let t = self.mech.t;
+        let multiple = self.step_multiple();
+        if self.quiet.is_some() {
+            self.mech.set_step_multiple(multiple);
+        }
         let dt = self.mech.world.integration_parameters.dt;
 
         // 1. controls
@@ -198,7 +268,10 @@ impl<'a> Coupled<'a> {
 
         // 4. rapier
         let theta_before = self.mech.step_rapier();
-        self.steps += 1;
+        self.steps += multiple as usize;
+        if multiple > 1 {
+            self.quiet_steps += 1;
+        }
         lap(&mut self.times.rapier);
 
         // 5. read-out
@@ -389,12 +462,11 @@ pub fn run_contact(
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<RunOutput, MechanismError> {
     let (mut model, first, first_row) = Coupled::new(setup, mech, sprag, map)?;
-    let n_steps = (setup.t_end / mech.rig.dt).round() as usize;
     let mut samples = vec![first];
     let mut rows = vec![first_row];
     let mut divergence = None;
     let mut interrupted = false;
-    for _ in 0..n_steps {
+    while !model.finished() {
         let step = model.step();
         if let Some((s, row)) = step.row {
             samples.push(s);
@@ -429,6 +501,7 @@ pub fn run_contact(
         rows,
         load_model: LoadModel::Contact,
         phase_seconds: Some(model.times),
+
         interrupted,
     })
 }

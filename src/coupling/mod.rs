@@ -8,6 +8,7 @@
 
 mod contact;
 mod mechanism_summary;
+mod quiet;
 mod run;
 mod standalone;
 mod summary;
@@ -17,6 +18,9 @@ pub use contact::{COMMAND_TIME_TOLERANCE_S, Coupled, StepOutcome, run_contact};
 pub use mechanism_summary::{
     LiftLevels, LoadAuditReport, MechanismReport, NEAR_FACET_PATCH_TOLERANCES, ValveEvent,
     mechanism_report,
+};
+pub use quiet::{
+    QUIET_INERTIA_FRACTION, QUIET_LASH_FRACTION, QUIET_MARGIN_RAD, QUIET_SAMPLES, QuietPhase,
 };
 pub use run::{
     CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, Event, EventDetector, EventField,

@@ -73,6 +73,10 @@ pub struct MechanismSetup {
     pub patch_tol: f64,
     /// Narrowest flush patch that counts as a lock (m).
     pub min_width: f64,
+    /// The step while the valve train is quiet, in fine steps `rig.dt`
+    /// (`mechanism.quiet_step_s`; 1: always the fine step). See
+    /// [`crate::coupling::QuietPhase`].
+    pub quiet_multiple: u64,
 }
 
 /// The lever's return spring: a compression spring between a seat on the cylinder head

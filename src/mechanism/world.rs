@@ -66,9 +66,9 @@ const GUIDE_LATERAL_AXIS: usize = 1;
 
 /// The lateral reaction (N, ≥ 0) of the prismatic joint `guide` over the last step: its
 /// transverse impulse is the last substep's, so it is divided by the substep's length.
-fn guide_reaction(world: &PhysicsWorld, guide: ImpulseJointHandle) -> f64 {
+fn guide_reaction(world: &PhysicsWorld, guide: ImpulseJointHandle, step: f64) -> f64 {
     let ip = &world.integration_parameters;
-    let substep = ip.dt / ip.num_solver_iterations.max(1) as f64;
+    let substep = step / ip.num_solver_iterations.max(1) as f64;
     world
         .impulse_joints
         .get(guide)
@@ -117,7 +117,14 @@ pub struct Mechanism {
     pub output_outline: Vec<Vec2>,
     /// Simulated time (s): steps × dt (no accumulated rounding).
     pub t: f64,
+    /// Steps of the fine length `dt` (`mechanism.step_s`) taken so far.
     steps: u64,
+    /// The fine step (s).
+    fine_dt: f64,
+    /// The next step's length in fine steps ([`Self::set_step_multiple`]).
+    multiple: u64,
+    /// The last step's length (s): the impulses rapier keeps are over it.
+    last_dt: f64,
 }
 
 /// Adds to `body` the collider of side `side` (0: the pair's first, 1: its second) of
@@ -215,6 +222,9 @@ impl Mechanism {
             output_outline,
             t: 0.0,
             steps: 0,
+            fine_dt: setup.rig.dt,
+            multiple: 1,
+            last_dt: setup.rig.dt,
         })
     }
 }
@@ -525,7 +535,26 @@ impl Mechanism {
     /// the impulse of the prismatic joint's locked transverse axis, which rapier keeps
     /// per substep, over the substep's length.
     pub fn guide_reaction(&self) -> f64 {
-        guide_reaction(&self.world, self.h.guide)
+        guide_reaction(&self.world, self.h.guide, self.last_dt)
+    }
+
+    /// Makes the next steps `n` fine steps long (`n · mechanism.step_s`; 1: the fine
+    /// step). Set before [`Self::apply`]: the mid-step springs and the step use it, and
+    /// [`Self::read`] divides the step's impulses by it.
+    pub fn set_step_multiple(&mut self, n: u64) {
+        let n = n.max(1);
+        self.multiple = n;
+        self.world.integration_parameters.dt = n as f64 * self.fine_dt;
+    }
+
+    /// The lever's angle ψ (rad, the chain's convention: the body's rotation).
+    pub fn lever_angle(&self) -> f64 {
+        self.body(Body::IntermediateCam).rotation().angle()
+    }
+
+    /// Fine steps taken so far.
+    pub fn fine_steps(&self) -> u64 {
+        self.steps
     }
 
     /// One rapier step; returns what it produced.
@@ -536,11 +565,11 @@ impl Mechanism {
 
     /// One rapier step alone; returns the sprag angle at its start (for [`Self::read`]).
     pub fn step_rapier(&mut self) -> f64 {
-        let dt = self.world.integration_parameters.dt;
         let (theta_before, _) = self.sprag_state();
         self.world.step();
-        self.steps += 1;
-        self.t = self.steps as f64 * dt;
+        self.last_dt = self.world.integration_parameters.dt;
+        self.steps += self.multiple;
+        self.t = self.steps as f64 * self.fine_dt;
         theta_before
     }
 
@@ -719,7 +748,7 @@ mod tests {
                 b.add_force(Vector::new(lateral.x, lateral.y), true);
                 world.step();
             }
-            let reaction = super::guide_reaction(&world, guide);
+            let reaction = super::guide_reaction(&world, guide, 5e-5);
             assert!(
                 (reaction - 37.0).abs() < 1e-6 * 37.0,
                 "{substeps} substeps: {reaction} N for 37 N"

@@ -17,7 +17,9 @@
 //!   "contact": {"natural_frequency_hz": 20000.0, "damping_ratio": 1.0,
 //!               "recycling": false, "solver_iterations": 1,
 //!               "pgs_iterations": 8},
-//!   "step_s": 5e-5, "max_penetration_mm": 0.1, "lock_patch_tolerance_um": 2.0
+//!   "step_s": 5e-5, "quiet_step_s": 2.5e-4 (optional: the step where the valve train
+//!   is quiet, `coupling::QuietPhase`; default step_s), "max_penetration_mm": 0.1,
+//!   "lock_patch_tolerance_um": 2.0
 //! }
 //! ```
 //!
@@ -112,6 +114,9 @@ pub(super) struct RawMechanism {
     polygons: RawPolygons,
     contact: RawContact,
     step_s: f64,
+    /// The step while the valve train is quiet (optional; default `step_s`).
+    #[serde(default)]
+    quiet_step_s: Option<f64>,
     max_penetration_mm: f64,
     lock_patch_tolerance_um: f64,
 }
@@ -284,6 +289,27 @@ pub(super) fn build(
             ),
         ));
     }
+    // The quiet step: whole fine steps; the longest that divides the output step and
+    // is at most the one asked for (so that changing the output step never makes the
+    // scene invalid).
+    let quiet_multiple = match raw.quiet_step_s {
+        None => 1,
+        Some(q) => {
+            let q = v.positive("quiet_step_s", q, 1e-2)?;
+            let n = (q / dt).round();
+            if (q / dt - n).abs() > 1e-6 * n.max(1.0) || n < 1.0 {
+                return Err(v.err(
+                    "quiet_step_s",
+                    format!("{q} s must be a whole number of step_s = {dt} s"),
+                ));
+            }
+            let per_row = (ratio.round() as u64).max(1);
+            (1..=(n as u64).min(per_row))
+                .rev()
+                .find(|m| per_row.is_multiple_of(*m))
+                .unwrap_or(1)
+        }
+    };
     let axis = Vec2::new(
         mm(
             "pivot_from_retainer_face_mm[0]",
@@ -367,6 +393,7 @@ pub(super) fn build(
             1000.0,
         )? * 1e-6,
         min_width: cx.min_width,
+        quiet_multiple,
         chain,
     };
     // The preload is the force with the lever at rest on the base circle and the pivot

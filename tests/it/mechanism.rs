@@ -298,3 +298,56 @@ fn coupled_response_converges_in_the_mechanical_step() {
     eprintln!("low → middle: {r1:.5} s at 5e-5 s, {r2:.5} s at 2.5e-5 s");
     assert!((r1 - r2).abs() <= 0.02 * r2, "{r1} vs {r2}");
 }
+
+/// The quiet step (`mechanism.quiet_step_s`, where the valve stays closed and the sprag
+/// cam rests in its lock) against the fine step throughout: the same switch responses,
+/// lock margins and peak lifts within 1 %, at the paper's two pressures over the whole
+/// schedule; and the quiet step does cover a good part of the run.
+#[test]
+fn the_quiet_step_gives_the_fine_steps_responses_margins_and_lifts_within_1_percent() {
+    for p in ["0.2", "0.1"] {
+        let supply = format!("hydraulics.supply_pressure_mpa_g={p}");
+        let quiet = mechanism_scene(&[&supply]);
+        assert!(
+            quiet.mechanism.quiet_multiple > 1,
+            "the reference uses the quiet step"
+        );
+        let fine = mechanism_scene(&[&supply, "mechanism.quiet_step_s=5e-5"]);
+        assert_eq!(fine.mechanism.quiet_multiple, 1);
+        let (a, b) = (
+            summarise_scene(&quiet, &run_scene(&quiet, &mut |_| true).unwrap()),
+            summarise_scene(&fine, &run_scene(&fine, &mut |_| true).unwrap()),
+        );
+        assert_eq!(a.switches.len(), b.switches.len());
+        for (x, y) in a.switches.iter().zip(&b.switches) {
+            assert_eq!(x.reached, y.reached, "{p} MPa {}→{}", x.from, x.to);
+            if let (Some(rx), Some(ry)) = (x.response_s, y.response_s) {
+                assert!(
+                    (rx - ry).abs() <= 0.01 * ry,
+                    "{p} MPa {}→{}: response {rx} s with the quiet step, {ry} s without",
+                    x.from,
+                    x.to
+                );
+            }
+        }
+        let (ma, mb) = (a.mechanism.unwrap(), b.mechanism.unwrap());
+        assert_eq!(ma.valve_events.len(), mb.valve_events.len(), "{p} MPa");
+        for (x, y) in ma.valve_events.iter().zip(&mb.valve_events) {
+            assert!(
+                (x.peak_lift_mm - y.peak_lift_mm).abs() <= 0.01 * y.peak_lift_mm,
+                "{p} MPa event at {} s: peak {} mm quiet, {} mm fine",
+                y.t_open_s,
+                x.peak_lift_mm,
+                y.peak_lift_mm
+            );
+            if x.locked_throughout && y.locked_throughout {
+                let (mx, my) = (x.min_lock_margin_mm.unwrap(), y.min_lock_margin_mm.unwrap());
+                assert!(
+                    (mx - my).abs() <= 0.01 * my.abs(),
+                    "{p} MPa event at {} s: margin {mx} mm quiet, {my} mm fine",
+                    y.t_open_s
+                );
+            }
+        }
+    }
+}

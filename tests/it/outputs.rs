@@ -442,7 +442,8 @@ fn ctrl_c_during_a_long_run_writes_complete_outputs_marked_interrupted() {
         .unwrap()
         .parse()
         .unwrap();
-    assert_eq!(last_t, t_end);
+    // (The summary writes the time as the decimal of its output row.)
+    assert!((last_t - t_end).abs() < 1e-9, "{last_t} vs {t_end}");
     if let Some(py) = crate::common::rerun_python() {
         crate::common::rrd_verify(&py, &dir.path().join("r.rrd"));
     }
