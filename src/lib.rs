@@ -39,5 +39,6 @@ pub mod run;
 pub mod scene;
 pub mod sensitivity;
 pub mod study;
+pub mod sweep;
 
 pub use error::{Error, Result};

@@ -29,6 +29,7 @@ mod progress;
 mod run;
 mod schema;
 mod sensitivity;
+mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -70,6 +71,10 @@ enum Command {
     Diff(diff::DiffArgs),
     /// Print the JSON Schema of scene or profile files (for editors that complete and check JSON).
     Schema(schema::SchemaArgs),
+    /// Run a scene over a grid of values or Monte Carlo samples of scene keys, in parallel, one row per run streamed to a file; shardable and resumable.
+    Sweep(sweep::SweepArgs),
+    /// Join the outputs of sweep shards into one, sorted by index.
+    Merge(sweep::MergeArgs),
 }
 
 /// The directories that can hold this process's partial files, for the signal handler
@@ -167,6 +172,8 @@ pub fn main() -> ExitCode {
         Command::Predict(args) => predict::run(args),
         Command::Diff(args) => diff::run(args),
         Command::Schema(args) => schema::run(args),
+        Command::Sweep(args) => sweep::sweep(args),
+        Command::Merge(args) => sweep::merge(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -179,8 +179,8 @@ pub fn mechanism_report(
             .map(|r| r.1.audit.contact)
             .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
         events.push(ValveEvent {
-            t_open_s: super::summary::grid_time(f0.reading.t, setup.output_step),
-            t_close_s: super::summary::grid_time(f1.reading.t, setup.output_step),
+            t_open_s: super::run::grid_time(f0.reading.t, setup.output_step),
+            t_close_s: super::run::grid_time(f1.reading.t, setup.output_step),
             mode: s0.mode.name(),
             swing_at_open_deg: s0.theta.to_degrees(),
             swing_at_close_deg: s1.theta.to_degrees(),

@@ -25,7 +25,7 @@ pub use quiet::{
 pub use run::{
     CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, Event, EventDetector, EventField,
     EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD, Sample,
-    VALVE_OPEN_M, diagnose_integrator, limits,
+    VALVE_OPEN_M, diagnose_integrator, grid_time, limits,
 };
 pub use standalone::{
     COMMAND_SNAP_ABSOLUTE_S, COMMAND_SNAP_RELATIVE, OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA,
@@ -33,6 +33,6 @@ pub use standalone::{
 };
 pub use summary::{
     ChamberPressures, InputHash, IntegratorReport, ProfileVerdict, Provenance, Summary, SwitchId,
-    SwitchReport, Verdict, grid_time, summarise, summarise_mechanism,
+    SwitchReport, Verdict, summarise, summarise_mechanism,
 };
 pub use table_load::{CYCLE_RAD, TableLoad};

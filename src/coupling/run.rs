@@ -605,3 +605,20 @@ fn lowest_chamber(s: &Sample) -> (Chamber, f64) {
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap_or((Chamber::A1, 0.0))
 }
+
+/// A time measured on the output grid as the decimal it stands for: `t` printed with
+/// as many decimals as the output `step` has (at most 12) and read back, so that 1276
+/// steps of 0.25 ms read 0.319 s, not 0.31900000000000006 s. Such a time is known to
+/// one output step; the rounding moves it by less than 1e-12 s. (Only the summary's
+/// times are rounded; the CSV keeps every value exactly.)
+pub fn grid_time(t: f64, step: f64) -> f64 {
+    let mut decimals = 0usize;
+    while decimals < 12 {
+        let scaled = step * 10f64.powi(decimals as i32);
+        if (scaled.round() - scaled).abs() <= 1e-6 * scaled.max(1.0) {
+            break;
+        }
+        decimals += 1;
+    }
+    format!("{t:.decimals$}").parse().unwrap_or(t)
+}

@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use super::mechanism_summary::{MechanismReport, mechanism_report};
-use super::run::{Divergence, Event, RunOutput, RunSetup, Sample};
+use super::run::{Divergence, Event, RunOutput, RunSetup, Sample, grid_time};
 use crate::geometry::SupportMap;
 use crate::hydraulics::{Chamber, Stats, VolumeBalance};
 use crate::mechanism::MechanismSetup;
@@ -253,23 +253,6 @@ pub struct ProfileVerdict {
     pub valid: bool,
     /// The checks that failed, by name (as `vvl check` names them).
     pub failed_checks: Vec<&'static str>,
-}
-
-/// A time measured on the output grid as the decimal it stands for: `t` printed with
-/// as many decimals as the output `step` has (at most 12) and read back, so that 1276
-/// steps of 0.25 ms read 0.319 s, not 0.31900000000000006 s. Such a time is known to
-/// one output step; the rounding moves it by less than 1e-12 s. (Only the summary's
-/// times are rounded; the CSV keeps every value exactly.)
-pub fn grid_time(t: f64, step: f64) -> f64 {
-    let mut decimals = 0usize;
-    while decimals < 12 {
-        let scaled = step * 10f64.powi(decimals as i32);
-        if (scaled.round() - scaled).abs() <= 1e-6 * scaled.max(1.0) {
-            break;
-        }
-        decimals += 1;
-    }
-    format!("{t:.decimals$}").parse().unwrap_or(t)
 }
 
 fn mpa(p: f64) -> f64 {

@@ -27,7 +27,7 @@ use rerun::{
     Transform3D,
 };
 
-use super::recording::{FACE_HALF_LENGTH_MM, contact_patch, mm};
+use super::recording::{FACE_HALF_LENGTH_MM, contact_patch, log_sprag_outline, mm};
 use crate::geometry::{CheckResult, Vec2, unit};
 
 /// Name of the swing timeline.
@@ -90,10 +90,6 @@ pub fn record_check(
     outline_vertices: &[Vec2],
 ) -> Result<(), rerun::RecordingStreamError> {
     let params = &result.params;
-    let mut strip: Vec<[f32; 2]> = outline_vertices.iter().map(|&v| mm(v)).collect();
-    if let Some(&first) = strip.first() {
-        strip.push(first);
-    }
     check_blueprint().send(
         rec,
         rerun::blueprint::BlueprintActivation {
@@ -101,13 +97,7 @@ pub fn record_check(
             make_default: true,
         },
     )?;
-    rec.log_static(
-        "mechanism/sprag_cam/outline",
-        &LineStrips2D::new([strip])
-            .with_colors([super::mechanism_rrd::BODY_COLOURS[3]])
-            .with_labels(["sprag cam"])
-            .with_show_labels(true),
-    )?;
+    log_sprag_outline(rec, outline_vertices)?;
     rec.log_static(
         "mechanism/sprag_cam/axis",
         &Points2D::new([[0.0f32, 0.0]]).with_colors([[255, 255, 255]]),
@@ -115,14 +105,14 @@ pub fn record_check(
     rec.log_static(
         "mechanism/retainer/face",
         &LineStrips2D::update_fields()
-            .with_colors([super::mechanism_rrd::BODY_COLOURS[2]])
+            .with_colors([super::recording::BODY_COLOURS[2]])
             .with_labels(["retainer face"])
             .with_show_labels(true),
     )?;
     rec.log_static(
         "contacts/retainer_sprag/points",
         &Points2D::update_fields()
-            .with_colors([super::mechanism_rrd::CONTACT_COLOUR])
+            .with_colors([super::recording::CONTACT_COLOUR])
             .with_radii([0.4]),
     )?;
     rec.log_static(

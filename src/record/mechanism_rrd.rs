@@ -26,8 +26,8 @@ use rerun::{
 };
 
 use super::recording::{
-    FACE_HALF_LENGTH_MM, FORCE_N_PER_MM, RecordRows, SIM_TIME, STEP, SeriesColumns, SeriesSpec,
-    log_events_until, row_index, send_self_lock,
+    BODY_COLOURS, CONTACT_COLOUR, FACE_HALF_LENGTH_MM, FORCE_COLOUR, FORCE_N_PER_MM, RecordRows,
+    SIM_TIME, STEP, SeriesColumns, SeriesSpec, log_events_until, row_index, send_self_lock,
 };
 use crate::coupling::RunOutput;
 use crate::geometry::{Vec2, unit};
@@ -43,15 +43,6 @@ const DRAWN_OUTPUT_STEPS_DEG: (f64, f64) = (0.5, 2.0);
 /// Length of the drawn follower face (m), centred where the lobe touches it.
 const DRAWN_FACE_LENGTH_M: f64 = 40e-3;
 
-/// The colour of each body's outline (RGB), in [`Body::ALL`]'s order: distinct hues,
-/// none of them the force arrows' magenta or the contact points' yellow.
-pub const BODY_COLOURS: [[u8; 3]; 5] = [
-    [235, 140, 30],  // camshaft: orange
-    [70, 130, 240],  // intermediate cam: blue
-    [170, 170, 170], // retainer: grey
-    [225, 45, 45],   // sprag cam: red
-    [60, 185, 90],   // tappet and valve: green
-];
 /// The label of each body on screen, in [`Body::ALL`]'s order.
 const BODY_LABELS: [&str; 5] = [
     "camshaft",
@@ -62,10 +53,6 @@ const BODY_LABELS: [&str; 5] = [
 ];
 /// The frame: slide guide and valve seat (dark grey).
 const FRAME_COLOUR: [u8; 3] = [120, 120, 120];
-/// Contact points (yellow).
-pub const CONTACT_COLOUR: [u8; 3] = [255, 215, 0];
-/// Force arrows (magenta, found by colour in the screenshot test).
-pub const FORCE_COLOUR: [u8; 3] = [255, 0, 255];
 /// Length of the scale bar (mm) and the force of the scale arrow (N).
 const SCALE_BAR: (f64, f64) = (10.0, 250.0);
 /// Where the labels of the small bodies go, from the body's position at the start

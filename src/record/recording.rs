@@ -17,6 +17,19 @@ use crate::hydraulics::{Chamber, LPM_PER_M3_S};
 /// 350 N at middle lift is a 14 mm arrow, as long as the tappet is wide).
 pub const FORCE_N_PER_MM: f64 = 25.0;
 
+/// The colour of each body's outline (RGB), in [`Body::ALL`]'s order: distinct hues,
+/// none of them the force arrows' magenta or the contact points' yellow.
+pub const BODY_COLOURS: [[u8; 3]; 5] = [
+    [235, 140, 30],  // camshaft: orange
+    [70, 130, 240],  // intermediate cam: blue
+    [170, 170, 170], // retainer: grey
+    [225, 45, 45],   // sprag cam: red
+    [60, 185, 90],   // tappet and valve: green
+];
+/// Contact points (yellow).
+pub const CONTACT_COLOUR: [u8; 3] = [255, 215, 0];
+/// Force arrows (magenta, found by colour in the screenshot test).
+pub const FORCE_COLOUR: [u8; 3] = [255, 0, 255];
 /// Half-length of the drawn retainer face (mm).
 pub const FACE_HALF_LENGTH_MM: f64 = 12.0;
 
@@ -403,6 +416,25 @@ pub(super) fn send_self_lock(
             .with_radii([0.7]),
     )?;
     Ok(())
+}
+
+/// Logs the sprag cam's outline (cam frame, mm, closed) to `mechanism/sprag_cam/outline`,
+/// static, red and labelled (the check's and the table run's pictures).
+pub(super) fn log_sprag_outline(
+    rec: &RecordingStream,
+    vertices: &[Vec2],
+) -> std::result::Result<(), rerun::RecordingStreamError> {
+    let mut strip: Vec<[f32; 2]> = vertices.iter().map(|&v| mm(v)).collect();
+    if let Some(&first) = strip.first() {
+        strip.push(first);
+    }
+    rec.log_static(
+        "mechanism/sprag_cam/outline",
+        &rerun::LineStrips2D::new([strip])
+            .with_colors([BODY_COLOURS[3]])
+            .with_labels(["sprag cam"])
+            .with_show_labels(true),
+    )
 }
 
 /// A point in metres as millimetres for the viewer, not mirrored (the check's and the

@@ -29,7 +29,7 @@ use rerun::{
 
 use super::recording::{
     FACE_HALF_LENGTH_MM, FORCE_N_PER_MM, RecordRows, SIM_TIME, STEP, SeriesColumns, contact_patch,
-    log_events_until, mm, row_index, send_self_lock,
+    log_events_until, log_sprag_outline, mm, row_index, send_self_lock,
 };
 use crate::coupling::RunOutput;
 use crate::geometry::{Vec2, unit};
@@ -53,23 +53,7 @@ pub fn record_table_run(
     rows: RecordRows,
 ) -> Result<(), rerun::RecordingStreamError> {
     let chk = &scene.check;
-    let mut strip: Vec<[f32; 2]> = scene
-        .profile
-        .outline
-        .vertices()
-        .iter()
-        .map(|&v| mm(v))
-        .collect();
-    if let Some(&first) = strip.first() {
-        strip.push(first);
-    }
-    rec.log_static(
-        "mechanism/sprag_cam/outline",
-        &LineStrips2D::new([strip])
-            .with_colors([super::mechanism_rrd::BODY_COLOURS[3]])
-            .with_labels(["sprag cam"])
-            .with_show_labels(true),
-    )?;
+    log_sprag_outline(rec, scene.profile.outline.vertices())?;
     let mut series = SeriesColumns::new(&OWN_SERIES);
     series.log_names(rec)?;
     let shift = chk.params.shift;

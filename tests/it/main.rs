@@ -17,3 +17,4 @@ mod recording;
 mod run_cli;
 mod schema;
 mod screenshot;
+mod sweep;
