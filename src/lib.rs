@@ -40,5 +40,6 @@ pub mod scene;
 pub mod sensitivity;
 pub mod study;
 pub mod sweep;
+pub mod validate;
 
 pub use error::{Error, Result};

@@ -82,9 +82,9 @@ pub struct CheckArgs {
     bless: bool,
 }
 
-/// Where the check's geometry comes from, in order: a flag, `--scene`, the profile's
-/// `geometry`, the defaults (90°, 0°…105°, the default actuator's port C).
-fn geometry(a: &CheckArgs, profile: &vvl::scene::Profile) -> anyhow::Result<CheckParams> {
+/// The check's parameters from the profile's own `geometry`, else the defaults (90°,
+/// 0°…105°, the default actuator's port C), with the default tolerances.
+pub(super) fn default_params(profile: &vvl::scene::Profile) -> CheckParams {
     let port = PortCGeometry::reference();
     let mut p = CheckParams {
         shift: 90f64.to_radians(),
@@ -101,6 +101,13 @@ fn geometry(a: &CheckArgs, profile: &vvl::scene::Profile) -> anyhow::Result<Chec
             p.dead_band = d;
         }
     }
+    p
+}
+
+/// Where the check's geometry comes from, in order: a flag, `--scene`, the profile's
+/// `geometry`, the defaults (90°, 0°…105°, the default actuator's port C).
+fn geometry(a: &CheckArgs, profile: &vvl::scene::Profile) -> anyhow::Result<CheckParams> {
+    let mut p = default_params(profile);
     if let Some(path) = &a.scene {
         // Only its geometry is taken: its own profile need not pass.
         let scene = vvl::scene::load_scene(path, &["sim.allow_invalid_profile=true".to_string()])?;

@@ -30,6 +30,7 @@ mod run;
 mod schema;
 mod sensitivity;
 mod sweep;
+mod validate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -75,6 +76,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Join the outputs of sweep shards into one, sorted by index.
     Merge(sweep::MergeArgs),
+    /// One verdict for a sprag cam profile in a mechanism: geometry, switching at the scene's and the minimum supply pressure, a small tolerance study; exit 1 listing the failing criteria.
+    Validate(validate::ValidateArgs),
 }
 
 /// The directories that can hold this process's partial files, for the signal handler
@@ -174,6 +177,7 @@ pub fn main() -> ExitCode {
         Command::Schema(args) => schema::run(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Merge(args) => sweep::merge(args),
+        Command::Validate(args) => validate::run(args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -18,3 +18,4 @@ mod run_cli;
 mod schema;
 mod screenshot;
 mod sweep;
+mod validate;
