@@ -31,6 +31,7 @@ pub mod ffi;
 pub mod fuzzing;
 pub mod geometry;
 pub mod hydraulics;
+pub mod map;
 pub mod mechanism;
 mod named;
 pub mod predict;
@@ -40,6 +41,7 @@ pub mod scene;
 pub mod sensitivity;
 pub mod study;
 pub mod sweep;
+pub mod tolerance;
 pub mod validate;
 
 pub use error::{Error, Result};

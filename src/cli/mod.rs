@@ -24,12 +24,14 @@ mod calibrate;
 mod check;
 mod diff;
 mod expand;
+mod map;
 mod predict;
 mod progress;
 mod run;
 mod schema;
 mod sensitivity;
 mod sweep;
+mod tolerance;
 mod validate;
 
 use std::path::PathBuf;
@@ -74,6 +76,10 @@ enum Command {
     Schema(schema::SchemaArgs),
     /// Run a scene over a grid of values or Monte Carlo samples of scene keys, in parallel, one row per run streamed to a file; shardable and resumable.
     Sweep(sweep::SweepArgs),
+    /// Operating map: each switch's response over supply pressure × engine speed (× oil temperature), as CSV and heat-map PNG.
+    Map(map::MapArgs),
+    /// Tolerance study: Monte Carlo over clearances, supply, oil temperature and friction; percentiles of every response and lock margin, failure fractions, the parameters most correlated with failure.
+    Tolerance(tolerance::ToleranceArgs),
     /// Join the outputs of sweep shards into one, sorted by index.
     Merge(sweep::MergeArgs),
     /// One verdict for a sprag cam profile in a mechanism: geometry, switching at the scene's and the minimum supply pressure, a small tolerance study; exit 1 listing the failing criteria.
@@ -177,6 +183,8 @@ pub fn main() -> ExitCode {
         Command::Schema(args) => schema::run(args),
         Command::Sweep(args) => sweep::sweep(args),
         Command::Merge(args) => sweep::merge(args),
+        Command::Map(args) => map::run(args),
+        Command::Tolerance(args) => tolerance::run(args),
         Command::Validate(args) => validate::run(args),
     };
     match result {

@@ -1,0 +1,369 @@
+//! Tolerance studies (`vvl tolerance`): Monte Carlo over what manufacturing and
+//! operation vary, with percentiles of every response and lock margin, the fraction of
+//! samples that fail each criterion, and the parameters most correlated with failure.
+//!
+//! **Varied** (each a scene key, drawn by [`crate::sweep`]'s seeded draws): both
+//! leakage clearances (independent, normal, σ = [`CLEARANCE_SD`] of the scene's value),
+//! the supply pressure (normal, σ = [`SUPPLY_SD`]), the oil temperature (uniform ±
+//! [`TEMPERATURE_HALF_RANGE_C`] °C) and every friction coefficient of the mechanism
+//! (normal, σ = [`FRICTION_SD`] of its value, at least 0). **Not varied yet** (a
+//! simplification, stated): the sprag profile's form error and facet distances — they
+//! are keys of the profile file, not of the scene; a study of them runs `vvl sweep`
+//! over a family of profile files (`--vary sprag_profile=a.json,b.json`).
+//!
+//! **Figures**: percentiles p1, p50, p99 (linear between order statistics) of each
+//! switch's response (over the samples where it arrived) and of the smallest lock
+//! margin held in a valve event; the fraction of samples failing each switch (not
+//! reached) and the verdict; Pearson's correlation of each varied parameter with the
+//! failure (0/1, when some fail) and with each response.
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::run::{run_scene, summarise_scene};
+use crate::scene::load_scene;
+use crate::sweep::{Dist, SweepSpec};
+
+/// Relative standard deviation of the clearances.
+pub const CLEARANCE_SD: f64 = 0.05;
+/// Relative standard deviation of the supply pressure.
+pub const SUPPLY_SD: f64 = 0.05;
+/// Half range of the oil temperature (°C).
+pub const TEMPERATURE_HALF_RANGE_C: f64 = 10.0;
+/// Relative standard deviation of the friction coefficients.
+pub const FRICTION_SD: f64 = 0.2;
+
+/// One sample's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sample {
+    /// Its index.
+    pub index: usize,
+    /// The varied values, in the order of [`ToleranceReport::parameters`].
+    pub values: Vec<f64>,
+    /// Whether the run's verdict passed.
+    pub pass: bool,
+    /// Each switch's response (s), None when not reached.
+    pub responses: Vec<Option<f64>>,
+    /// The smallest lock margin held through a valve event (mm), contact load.
+    pub min_lock_margin_mm: Option<f64>,
+    /// The error of a refused or diverged sample.
+    pub error: Option<String>,
+}
+
+/// Percentiles of a figure.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Percentiles {
+    /// The figure (`sw1_low_middle_response_s`, `min_lock_margin_mm`).
+    pub name: String,
+    /// Samples with a value.
+    pub n: usize,
+    /// 1st percentile.
+    pub p1: Option<f64>,
+    /// Median.
+    pub p50: Option<f64>,
+    /// 99th percentile.
+    pub p99: Option<f64>,
+}
+
+/// A criterion's failures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Failures {
+    /// The criterion (`sw1_low_middle_reached`, `verdict`).
+    pub name: String,
+    /// Fraction of the samples that fail it.
+    pub fraction: f64,
+}
+
+/// A parameter's correlation with a figure.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Correlation {
+    /// The parameter (scene key).
+    pub parameter: String,
+    /// The figure (`failure` or a response).
+    pub with: String,
+    /// Pearson's r (None when either side does not vary).
+    pub r: Option<f64>,
+}
+
+/// The report of a tolerance study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ToleranceReport {
+    /// Samples run.
+    pub samples: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The varied parameters (scene keys) with their distributions (text).
+    pub parameters: Vec<(String, String)>,
+    /// Percentiles of each figure.
+    pub percentiles: Vec<Percentiles>,
+    /// Failure fractions.
+    pub failures: Vec<Failures>,
+    /// Correlations, the largest |r| first within each figure.
+    pub correlations: Vec<Correlation>,
+    /// Every sample.
+    pub runs: Vec<Sample>,
+}
+
+/// The `q`-quantile of sorted `v` (linear between order statistics).
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let x = q * (sorted.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    let j = (i + 1).min(sorted.len() - 1);
+    Some(sorted[i] + (sorted[j] - sorted[i]) * f)
+}
+
+/// Pearson's correlation of paired values; None when either side is constant.
+pub fn pearson(x: &[f64], y: &[f64]) -> Option<f64> {
+    let n = x.len().min(y.len());
+    if n < 2 {
+        return None;
+    }
+    let (mx, my) = (
+        x.iter().sum::<f64>() / n as f64,
+        y.iter().sum::<f64>() / n as f64,
+    );
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for k in 0..n {
+        let (dx, dy) = (x[k] - mx, y[k] - my);
+        sxy += dx * dy;
+        sxx += dx * dx;
+        syy += dy * dy;
+    }
+    (sxx > 0.0 && syy > 0.0).then(|| sxy / (sxx * syy).sqrt())
+}
+
+/// Runs the tolerance study of the scene at `path` (`sets` for every run).
+pub fn tolerance(
+    path: &std::path::Path,
+    sets: &[String],
+    samples: usize,
+    seed: u64,
+    threads: usize,
+    done: &(dyn Fn(usize, usize) + Sync),
+) -> Result<ToleranceReport> {
+    let base = load_scene(path, sets)?;
+    let switches: Vec<String> = crate::sweep::figure_columns(&base)
+        .iter()
+        .filter_map(|c| c.strip_suffix("_response_s").map(String::from))
+        .collect();
+    let h = &base.value["hydraulics"];
+    let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let (ca, cr, p, t) = (
+        num(&h["clearance_axial_um"]),
+        num(&h["clearance_radial_um"]),
+        num(&h["supply_pressure_mpa_g"]),
+        num(&h["oil_temperature_c"]),
+    );
+    let mut dists = vec![
+        (
+            "hydraulics.clearance_axial_um".to_string(),
+            Dist::Normal {
+                mean: ca,
+                sd: CLEARANCE_SD * ca,
+            },
+        ),
+        (
+            "hydraulics.clearance_radial_um".to_string(),
+            Dist::Normal {
+                mean: cr,
+                sd: CLEARANCE_SD * cr,
+            },
+        ),
+        (
+            "hydraulics.supply_pressure_mpa_g".to_string(),
+            Dist::Normal {
+                mean: p,
+                sd: SUPPLY_SD * p,
+            },
+        ),
+        (
+            "hydraulics.oil_temperature_c".to_string(),
+            Dist::Uniform {
+                lo: t - TEMPERATURE_HALF_RANGE_C,
+                hi: t + TEMPERATURE_HALF_RANGE_C,
+            },
+        ),
+    ];
+    if let Some(f) = base.value["mechanism"]["friction"].as_object() {
+        for (k, v) in f {
+            if let Some(mu) = v.as_f64().filter(|m| *m > 0.0) {
+                dists.push((
+                    format!("mechanism.friction.{k}"),
+                    Dist::Normal {
+                        mean: mu,
+                        sd: FRICTION_SD * mu,
+                    },
+                ));
+            }
+        }
+    }
+    let parameters: Vec<(String, String)> = dists
+        .iter()
+        .map(|(k, d)| {
+            let text = match d {
+                Dist::Normal { mean, sd } => format!("normal({mean}, {sd:.4})"),
+                Dist::Uniform { lo, hi } => format!("uniform({lo}, {hi})"),
+            };
+            (k.clone(), text)
+        })
+        .collect();
+    let spec = SweepSpec {
+        axes: Vec::new(),
+        samples,
+        seed,
+        dists,
+    };
+    let jobs = spec.jobs()?;
+    let finished = std::sync::atomic::AtomicUsize::new(0);
+    let runs = crate::study::parallel_map(&jobs, threads, |job| -> Result<Sample> {
+        // A friction coefficient drawn below zero is zero.
+        let sets_job: Vec<String> = job
+            .values
+            .iter()
+            .map(|(k, v)| {
+                let x: f64 = v.parse().unwrap_or(f64::NAN);
+                if k.starts_with("mechanism.friction.") && x < 0.0 {
+                    format!("{k}=0")
+                } else {
+                    format!("{k}={v}")
+                }
+            })
+            .collect();
+        let values: Vec<f64> = job
+            .values
+            .iter()
+            .map(|(k, v)| {
+                let x: f64 = v.parse().unwrap_or(f64::NAN);
+                if k.starts_with("mechanism.friction.") {
+                    x.max(0.0)
+                } else {
+                    x
+                }
+            })
+            .collect();
+        let mut all = sets.to_vec();
+        all.extend(sets_job);
+        let mut s = Sample {
+            index: job.index,
+            values,
+            pass: false,
+            responses: vec![None; switches.len()],
+            min_lock_margin_mm: None,
+            error: None,
+        };
+        let run = load_scene(path, &all).and_then(|scene| {
+            let out = run_scene(&scene, &mut |_| true)?;
+            Ok(summarise_scene(&scene, &out))
+        });
+        match run {
+            Ok(sum) => {
+                s.pass = sum.verdict.pass;
+                s.error = sum.diagnosis.as_ref().map(ToString::to_string);
+                for (k, w) in sum.switches.iter().enumerate().take(switches.len()) {
+                    s.responses[k] = w.response_s.filter(|_| w.reached);
+                }
+                s.min_lock_margin_mm = sum.mechanism.as_ref().and_then(|m| {
+                    m.valve_events
+                        .iter()
+                        .filter(|e| e.locked_throughout)
+                        .filter_map(|e| e.min_lock_margin_mm)
+                        .reduce(f64::min)
+                });
+            }
+            Err(e) if e.is_bad_input() => s.error = Some(e.to_string()),
+            Err(e) => return Err(e),
+        }
+        done(
+            finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+            jobs.len(),
+        );
+        Ok(s)
+    })
+    .into_iter()
+    .collect::<Result<Vec<_>>>()?;
+    // Percentiles.
+    let mut figures: Vec<(String, Vec<Option<f64>>)> = switches
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            (
+                format!("{name}_response_s"),
+                runs.iter().map(|r| r.responses[k]).collect(),
+            )
+        })
+        .collect();
+    figures.push((
+        "min_lock_margin_mm".into(),
+        runs.iter().map(|r| r.min_lock_margin_mm).collect(),
+    ));
+    let percentiles = figures
+        .iter()
+        .map(|(name, v)| {
+            let mut s: Vec<f64> = v.iter().flatten().copied().collect();
+            s.sort_by(f64::total_cmp);
+            Percentiles {
+                name: name.clone(),
+                n: s.len(),
+                p1: quantile(&s, 0.01),
+                p50: quantile(&s, 0.5),
+                p99: quantile(&s, 0.99),
+            }
+        })
+        .collect();
+    let n = runs.len().max(1) as f64;
+    let mut failures: Vec<Failures> = switches
+        .iter()
+        .enumerate()
+        .map(|(k, name)| Failures {
+            name: format!("{name}_reached"),
+            fraction: runs.iter().filter(|r| r.responses[k].is_none()).count() as f64 / n,
+        })
+        .collect();
+    failures.push(Failures {
+        name: "verdict".into(),
+        fraction: runs.iter().filter(|r| !r.pass).count() as f64 / n,
+    });
+    // Correlations: with failure, and with each response.
+    let mut correlations = Vec::new();
+    let fail: Vec<f64> = runs.iter().map(|r| f64::from(u8::from(!r.pass))).collect();
+    let mut block = |with: &str, y: &[f64], rows: &[usize]| {
+        let mut c: Vec<Correlation> = parameters
+            .iter()
+            .enumerate()
+            .map(|(j, (key, _))| {
+                let x: Vec<f64> = rows.iter().map(|&i| runs[i].values[j]).collect();
+                Correlation {
+                    parameter: key.clone(),
+                    with: with.into(),
+                    r: pearson(&x, y),
+                }
+            })
+            .collect();
+        c.sort_by(|a, b| {
+            b.r.map_or(0.0, f64::abs)
+                .total_cmp(&a.r.map_or(0.0, f64::abs))
+        });
+        correlations.extend(c);
+    };
+    let all: Vec<usize> = (0..runs.len()).collect();
+    block("failure", &fail, &all);
+    for (k, name) in switches.iter().enumerate() {
+        let rows: Vec<usize> = (0..runs.len())
+            .filter(|&i| runs[i].responses[k].is_some())
+            .collect();
+        let y: Vec<f64> = rows.iter().filter_map(|&i| runs[i].responses[k]).collect();
+        block(&format!("{name}_response_s"), &y, &rows);
+    }
+    Ok(ToleranceReport {
+        samples,
+        seed,
+        parameters,
+        percentiles,
+        failures,
+        correlations,
+        runs,
+    })
+}
