@@ -6,10 +6,11 @@
 //! leakage clearances (independent, normal, σ = [`CLEARANCE_SD`] of the scene's value),
 //! the supply pressure (normal, σ = [`SUPPLY_SD`]), the oil temperature (uniform ±
 //! [`TEMPERATURE_HALF_RANGE_C`] °C) and every friction coefficient of the mechanism
-//! (normal, σ = [`FRICTION_SD`] of its value, at least 0). **Not varied yet** (a
-//! simplification, stated): the sprag profile's form error and facet distances — they
-//! are keys of the profile file, not of the scene; a study of them runs `vvl sweep`
-//! over a family of profile files (`--vary sprag_profile=a.json,b.json`).
+//! (normal, σ = [`FRICTION_SD`] of its value, at least 0), and for a sprag profile in
+//! the facet form each facet's distance (normal, σ = [`FACET_DISTANCE_SD_MM`]) and
+//! normal angle (σ = [`FACET_ANGLE_SD_DEG`]) through the scene's
+//! `sprag_profile.facets.<j>.…` keys. **Not varied** (a simplification, stated): a form
+//! error of an outline given as vertices (there is no form-error parameter yet).
 //!
 //! **Figures**: percentiles p1, p50, p99 (linear between order statistics) of each
 //! switch's response (over the samples where it arrived) and of the smallest lock
@@ -32,6 +33,11 @@ pub const SUPPLY_SD: f64 = 0.05;
 pub const TEMPERATURE_HALF_RANGE_C: f64 = 10.0;
 /// Relative standard deviation of the friction coefficients.
 pub const FRICTION_SD: f64 = 0.2;
+/// Standard deviation of a sprag facet's distance from the axis (mm): a ground facet
+/// held to ±0.03 mm (3σ).
+pub const FACET_DISTANCE_SD_MM: f64 = 0.01;
+/// Standard deviation of a sprag facet's normal angle (deg): ±0.15° (3σ).
+pub const FACET_ANGLE_SD_DEG: f64 = 0.05;
 
 /// One sample's result.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -195,6 +201,33 @@ pub fn tolerance(
                     Dist::Normal {
                         mean: mu,
                         sd: FRICTION_SD * mu,
+                    },
+                ));
+            }
+        }
+    }
+    // The sprag profile's facets (generator form): each distance and angle.
+    if let Some(file) = base.inputs.get(1)
+        && let Ok(text) = std::fs::read_to_string(file)
+        && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
+        && let Some(facets) = v["facets"].as_array()
+    {
+        for (j, f) in facets.iter().enumerate() {
+            if let Some(d) = f["distance_mm"].as_f64() {
+                dists.push((
+                    format!("sprag_profile.facets.{j}.distance_mm"),
+                    Dist::Normal {
+                        mean: d,
+                        sd: FACET_DISTANCE_SD_MM,
+                    },
+                ));
+            }
+            if let Some(a) = f["normal_deg"].as_f64() {
+                dists.push((
+                    format!("sprag_profile.facets.{j}.normal_deg"),
+                    Dist::Normal {
+                        mean: a,
+                        sd: FACET_ANGLE_SD_DEG,
                     },
                 ));
             }

@@ -104,18 +104,24 @@ pub(super) fn default_params(profile: &vvl::scene::Profile) -> CheckParams {
     p
 }
 
+/// Takes the scene's geometry (shift, swing, middle, port C's dead band) into `p`; only
+/// its geometry is taken, so its own profile need not pass.
+pub(super) fn scene_geometry(p: &mut CheckParams, path: &std::path::Path) -> vvl::Result<()> {
+    let scene = vvl::scene::load_scene(path, &["sim.allow_invalid_profile=true".to_string()])?;
+    let q = &scene.check.params;
+    p.shift = q.shift;
+    p.swing = q.swing;
+    p.middle = q.middle;
+    p.dead_band = q.dead_band;
+    Ok(())
+}
+
 /// Where the check's geometry comes from, in order: a flag, `--scene`, the profile's
 /// `geometry`, the defaults (90°, 0°…105°, the default actuator's port C).
 fn geometry(a: &CheckArgs, profile: &vvl::scene::Profile) -> anyhow::Result<CheckParams> {
     let mut p = default_params(profile);
     if let Some(path) = &a.scene {
-        // Only its geometry is taken: its own profile need not pass.
-        let scene = vvl::scene::load_scene(path, &["sim.allow_invalid_profile=true".to_string()])?;
-        let q = &scene.check.params;
-        p.shift = q.shift;
-        p.swing = q.swing;
-        p.middle = q.middle;
-        p.dead_band = q.dead_band;
+        scene_geometry(&mut p, path)?;
     }
     if let Some(x) = a.shift_deg {
         p.shift = x.to_radians();

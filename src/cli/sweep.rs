@@ -91,6 +91,19 @@ fn line(jsonl: bool, head: &[String], cells: &[String]) -> String {
     }
 }
 
+/// The index (first field) of an output line: a CSV row's first cell or a JSON line's
+/// `index`; None for anything else.
+fn line_index(jsonl: bool, line: &str) -> Option<usize> {
+    if jsonl {
+        serde_json::from_str::<serde_json::Value>(line)
+            .ok()
+            .and_then(|v| v["index"].as_u64())
+            .map(|i| i as usize)
+    } else {
+        line.split(',').next().and_then(|c| c.parse().ok())
+    }
+}
+
 /// The header line of an output.
 fn header_line(jsonl: bool, head: &[String]) -> Option<String> {
     (!jsonl).then(|| line(false, head, head))
@@ -114,15 +127,7 @@ fn done_rows(path: &Path, jsonl: bool, head: &[String]) -> anyhow::Result<(Vec<u
     }
     let mut done = Vec::new();
     for l in lines {
-        let index = if jsonl {
-            serde_json::from_str::<serde_json::Value>(l)
-                .ok()
-                .and_then(|v| v["index"].as_u64())
-                .map(|i| i as usize)
-        } else {
-            l.split(',').next().and_then(|c| c.parse().ok())
-        };
-        if let Some(i) = index {
+        if let Some(i) = line_index(jsonl, l) {
             done.push(i);
         }
     }
@@ -275,15 +280,7 @@ pub fn merge(a: MergeArgs) -> anyhow::Result<u8> {
             }
         }
         for (n, l) in lines.enumerate() {
-            let index = if jsonl {
-                serde_json::from_str::<serde_json::Value>(l)
-                    .ok()
-                    .and_then(|v| v["index"].as_u64())
-                    .map(|i| i as usize)
-            } else {
-                l.split(',').next().and_then(|c| c.parse().ok())
-            };
-            let Some(index) = index else {
+            let Some(index) = line_index(jsonl, l) else {
                 anyhow::bail!(vvl::Error::Param(format!(
                     "{} line {}: not a sweep row (no index)",
                     p.display(),

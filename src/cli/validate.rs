@@ -49,12 +49,7 @@ pub fn run(a: ValidateArgs) -> anyhow::Result<u8> {
     // The check's geometry: the scene's, else the profile's own, else the defaults.
     let mut params = super::check::default_params(&profile);
     if let Some(path) = &a.scene {
-        let scene = vvl::scene::load_scene(path, &["sim.allow_invalid_profile=true".to_string()])?;
-        let q = &scene.check.params;
-        params.shift = q.shift;
-        params.swing = q.swing;
-        params.middle = q.middle;
-        params.dead_band = q.dead_band;
+        super::check::scene_geometry(&mut params, path)?;
     }
     params.validate().map_err(vvl::Error::from)?;
     let mut inputs = vec![a.profile.clone()];

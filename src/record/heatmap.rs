@@ -1,7 +1,7 @@
 //! Heat maps of a study: one panel per quantity over a grid of two axes, a shared
 //! colour bar, failed cells crossed out in red.
 
-use super::raster::{Canvas, FAIL, INK, viridis};
+use super::raster::{Canvas, FAIL, INK, tick, viridis};
 
 /// One panel: a title and a value per cell, `values[row][col]` with row 0 at the bottom
 /// (the y axis's first value); None where the quantity failed (not reached).
@@ -40,17 +40,6 @@ const MARGIN_T: i64 = 100;
 const GAP_X: i64 = 130;
 const GAP_Y: i64 = 110;
 const BAR_W: i64 = 24;
-
-/// Short text of a tick value.
-fn tick(v: f64) -> String {
-    if v.abs() >= 100.0 || v == v.round() {
-        format!("{v:.0}")
-    } else if v.abs() >= 1.0 {
-        format!("{v:.2}")
-    } else {
-        format!("{v:.3}")
-    }
-}
 
 /// Draws the heat map (panels in rows of `per_row`); the colour scale runs from 0 to
 /// the largest value of all panels.

@@ -1,6 +1,6 @@
 //! Histograms of a study's figures and a bar chart of correlations, one panel each.
 
-use super::raster::{Canvas, INK};
+use super::raster::{Canvas, INK, tick};
 
 /// One histogram: a title (with the unit) and the values.
 #[derive(Debug, Clone)]
@@ -19,16 +19,6 @@ const GX: i64 = 90;
 const GY: i64 = 100;
 /// Bars per histogram.
 pub const BINS: usize = 20;
-
-fn tick(v: f64) -> String {
-    if v.abs() >= 100.0 {
-        format!("{v:.0}")
-    } else if v.abs() >= 1.0 {
-        format!("{v:.2}")
-    } else {
-        format!("{v:.3}")
-    }
-}
 
 /// Draws the histograms (3 per row) and, when given, a last panel of correlations
 /// (`(name, r)`, r ∈ [−1, 1], bars from the middle).

@@ -144,3 +144,15 @@ pub fn viridis(t: f64) -> [u8; 3] {
     }
     c
 }
+
+/// A short label of an axis tick: whole numbers and values of 100 or more without
+/// decimals, 2 decimals from 1, 3 below.
+pub fn tick(v: f64) -> String {
+    if v.abs() >= 100.0 || v == v.round() {
+        format!("{v:.0}")
+    } else if v.abs() >= 1.0 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3}")
+    }
+}

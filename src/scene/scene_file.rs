@@ -49,6 +49,11 @@ struct RawScene {
     #[serde(default)]
     assumptions: BTreeMap<String, String>,
     sprag_profile: String,
+    /// Overrides of the sprag profile file's keys (`facets.1.distance_mm=10.2`),
+    /// applied to its JSON before it is parsed; `--set sprag_profile.KEY=VALUE` adds
+    /// one. So a study varies profile parameters as scene keys.
+    #[serde(default)]
+    sprag_profile_overrides: Vec<String>,
     geometry: RawGeometry,
     engine: RawEngine,
     hydraulics: RawHydraulics,
@@ -157,8 +162,27 @@ pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
 /// read relative to `path`'s directory) with `--set` overrides.
 pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene> {
     let mut value: Value = super::json::parse_value(path, text)?;
+    // `sprag_profile.KEY=VALUE` overrides a key of the profile file: it joins
+    // `sprag_profile_overrides` (so the effective scene keeps it); the rest are the
+    // scene's own.
     for s in sets {
-        apply_set(path, &mut value, s)?;
+        match s.split_once('=') {
+            Some((k, v)) if k.trim().starts_with(PROFILE_PREFIX) => {
+                let entry = format!("{}={v}", &k.trim()[PROFILE_PREFIX.len()..]);
+                match value.get_mut("sprag_profile_overrides") {
+                    Some(Value::Array(a)) => a.push(Value::String(entry)),
+                    _ => {
+                        if let Some(o) = value.as_object_mut() {
+                            o.insert(
+                                "sprag_profile_overrides".into(),
+                                Value::Array(vec![Value::String(entry)]),
+                            );
+                        }
+                    }
+                }
+            }
+            _ => apply_set(path, &mut value, s)?,
+        }
     }
     let raw: RawScene = super::json::from_value(path, value.clone())?;
     let v = Validator::new(path);
@@ -172,7 +196,11 @@ pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene
     }
     let base = path.parent().unwrap_or(Path::new("."));
     let sprag_file = base.join(&raw.sprag_profile);
-    let profile = load_profile(&sprag_file)?;
+    let profile = if raw.sprag_profile_overrides.is_empty() {
+        load_profile(&sprag_file)?
+    } else {
+        overridden_profile(&sprag_file, &raw.sprag_profile_overrides)?
+    };
     let mut inputs = vec![path.to_path_buf(), sprag_file];
     let (setup, check) = build(&v, &raw, &profile)?;
     let mv = v.section("mechanism.");
@@ -315,6 +343,30 @@ fn build(v: &Validator, raw: &RawScene, profile: &Profile) -> Result<(RunSetup, 
         response_band: sim.response_band,
     };
     Ok((setup, chk))
+}
+
+/// The prefix of a `--set` key that overrides a key of the sprag profile file.
+pub const PROFILE_PREFIX: &str = "sprag_profile.";
+
+/// The JSON profile at `file` with `overrides` (`KEY=VALUE`, `--set`'s form) applied
+/// to its keys before it is parsed and checked.
+fn overridden_profile(file: &Path, overrides: &[String]) -> Result<super::Profile> {
+    if file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+    {
+        return Err(crate::error::Error::input(
+            file,
+            "(file)",
+            "a CSV outline has no keys to override (sprag_profile_overrides); use a JSON profile",
+        ));
+    }
+    let text = super::json::read_input(file)?;
+    let mut v = super::json::parse_value(file, &text)?;
+    for o in overrides {
+        apply_set(file, &mut v, o)?;
+    }
+    super::profile::parse_profile_json(file, &v.to_string())
 }
 
 /// SHA-256 of `bytes` as lower-case hex (64 characters).

@@ -1131,3 +1131,54 @@ fn vvl_diff_of_a_run_against_itself_is_empty_and_names_the_switches_that_moved()
     ]);
     assert!(!loose.stdout.contains("(Δ"), "{}", loose.stdout);
 }
+
+#[test]
+fn profile_keys_are_scene_keys_and_the_effective_scene_keeps_them() {
+    let dir = tempdir();
+    let (csv_a, out_a) = (dir.path().join("a.csv"), dir.path().join("a.json"));
+    let r = run_args(&[
+        "--set",
+        "sim.t_end_s=0.6",
+        "--set",
+        "sprag_profile.facets.4.distance_mm=10.05",
+        "--csv",
+        csv_a.to_str().unwrap(),
+        "--out",
+        out_a.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_a).unwrap()).unwrap();
+    let eff = &a["provenance"]["effective_scene"];
+    assert_eq!(
+        eff["sprag_profile_overrides"],
+        serde_json::json!(["facets.4.distance_mm=10.05"])
+    );
+    // The middle facet 0.05 mm further out: the middle lock holds more lift.
+    let plain = run_args(&["--set", "sim.t_end_s=0.6", "--json"]);
+    let p: serde_json::Value = serde_json::from_str(&plain.stdout).unwrap();
+    assert!(
+        a["switches"][0]["lift_held_mm"].as_f64().unwrap()
+            != p["switches"][0]["lift_held_mm"].as_f64().unwrap()
+    );
+    // Saved and run again, the effective scene gives the same rows.
+    let scene_b = dir.path().join("effective.json");
+    std::fs::write(&scene_b, serde_json::to_string_pretty(eff).unwrap()).unwrap();
+    let csv_b = dir.path().join("b.csv");
+    let r = vvl([
+        "run",
+        scene_b.to_str().unwrap(),
+        "--quiet",
+        "--csv",
+        csv_b.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert_eq!(
+        std::fs::read(&csv_a).unwrap(),
+        std::fs::read(&csv_b).unwrap()
+    );
+    // A key the profile does not have is an error naming the profile file.
+    let r = run_args(&["--set", "sprag_profile.facets.9.distance_mm=10"]);
+    assert_eq!(r.code, 2);
+    assert!(r.stderr.contains("mechanism_sprag.json"), "{}", r.stderr);
+}
