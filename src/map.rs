@@ -6,9 +6,9 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::record::heatmap::{HeatMap, Panel};
-use crate::run::{run_scene, summarise_scene};
+use crate::run::run_summary;
 use crate::scene::load_scene;
-use crate::sweep::{Axis, figure_columns};
+use crate::sweep::{Axis, switch_names};
 
 /// One grid point's run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -65,10 +65,7 @@ pub fn operating_map(
     done: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<OperatingMap> {
     let base = load_scene(path, sets)?;
-    let switches: Vec<String> = figure_columns(&base)
-        .iter()
-        .filter_map(|c| c.strip_suffix("_response_s").map(String::from))
-        .collect();
+    let switches: Vec<String> = switch_names(&base);
     let (ps, ns) = (values(pressure)?, values(speed)?);
     let ts = temperature.map(values).transpose()?.unwrap_or_default();
     let mut grid = Vec::new();
@@ -100,11 +97,7 @@ pub fn operating_map(
             error: String::new(),
             responses: vec![None; switches.len()],
         };
-        let run = load_scene(path, &all).and_then(|scene| {
-            let out = run_scene(&scene, &mut |_| true)?;
-            Ok(summarise_scene(&scene, &out))
-        });
-        match run {
+        match run_summary(path, &all) {
             Ok(s) => {
                 if let Some(d) = &s.diagnosis {
                     point.status = "diverged".into();

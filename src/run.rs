@@ -6,7 +6,7 @@ use crate::coupling::{
     LoadModel, ProfileVerdict, RunOutput, Summary, run, run_contact, summarise_mechanism,
 };
 use crate::error::{Error, Result};
-use crate::scene::Scene;
+use crate::scene::{Scene, load_scene};
 
 /// Runs a validated scene with its load model: the actuator coupled to the rapier
 /// mechanism (contact), or the stand-alone actuator with the table load from the
@@ -49,4 +49,13 @@ pub fn summarise_scene(scene: &Scene, out: &RunOutput) -> Summary {
     });
     s.provenance = Some(scene.provenance());
     s
+}
+
+/// Loads the scene at `path` with the overrides `sets`, runs it to its end and returns
+/// its summary: one run of a study. An invalid scene, or a run that refuses its input,
+/// is an input error (`Error::is_bad_input`) the study records as a failed sample.
+pub fn run_summary(path: &std::path::Path, sets: &[String]) -> Result<Summary> {
+    let scene = load_scene(path, sets)?;
+    let out = run_scene(&scene, &mut |_| true)?;
+    Ok(summarise_scene(&scene, &out))
 }

@@ -25,11 +25,11 @@
 
 use serde_json::Value;
 
-use crate::coupling::Summary;
+use crate::coupling::{MechanismReport, Summary};
 use crate::error::{Error, Result};
 use crate::record::cell;
-use crate::run::{run_scene, summarise_scene};
-use crate::scene::{Scene, load_scene};
+use crate::run::run_summary;
+use crate::scene::Scene;
 
 /// One varied key.
 #[derive(Debug, Clone, PartialEq)]
@@ -329,12 +329,12 @@ impl Shard {
     }
 }
 
-/// The figure columns of a sweep of `base` (after the varied keys and `status`,
-/// `error`): each commanded switch's response and whether it arrived, then the run's
-/// verdict and extremes.
-pub fn figure_columns(base: &Scene) -> Vec<String> {
+/// The commanded switches of `base` within its run, as `sw<k>_<from>_<to>` (1-based,
+/// in command order): the stems of the switch columns of sweeps, maps and tolerance
+/// studies.
+pub fn switch_names(base: &Scene) -> Vec<String> {
     let setup = &base.setup;
-    let mut cols = Vec::new();
+    let mut names = Vec::new();
     let mut from = setup.initial_mode;
     for (k, c) in setup
         .schedule
@@ -342,10 +342,20 @@ pub fn figure_columns(base: &Scene) -> Vec<String> {
         .filter(|c| c.t_s <= setup.t_end)
         .enumerate()
     {
-        let stem = format!("sw{}_{}_{}", k + 1, from.name(), c.mode.name());
+        names.push(format!("sw{}_{}_{}", k + 1, from.name(), c.mode.name()));
+        from = c.mode;
+    }
+    names
+}
+
+/// The figure columns of a sweep of `base` (after the varied keys and `status`,
+/// `error`): each commanded switch's response and whether it arrived, then the run's
+/// verdict and extremes.
+pub fn figure_columns(base: &Scene) -> Vec<String> {
+    let mut cols = Vec::new();
+    for stem in switch_names(base) {
         cols.push(format!("{stem}_response_s"));
         cols.push(format!("{stem}_reached"));
-        from = c.mode;
     }
     cols.extend(
         [
@@ -399,19 +409,8 @@ fn figures(summary: &Summary, switches: usize) -> Vec<String> {
     }
     cells.push(u8::from(summary.verdict.pass).to_string());
     let mech = summary.mechanism.as_ref();
-    let margin = mech.and_then(|m| {
-        m.valve_events
-            .iter()
-            .filter(|e| e.locked_throughout)
-            .filter_map(|e| e.min_lock_margin_mm)
-            .reduce(f64::min)
-    });
-    let load = mech.and_then(|m| {
-        m.valve_events
-            .iter()
-            .map(|e| e.peak_sprag_load_n)
-            .reduce(f64::max)
-    });
+    let margin = mech.and_then(MechanismReport::min_held_lock_margin_mm);
+    let load = mech.and_then(MechanismReport::peak_sprag_load_n);
     cells.push(margin.map_or(String::new(), cell));
     cells.push(cell(summary.peak_pressure_mpa_g));
     cells.push(load.map_or(String::new(), cell));
@@ -445,17 +444,9 @@ pub fn run_job(
         row.push(e.to_string());
         row.extend(std::iter::repeat_n(String::new(), figure_count));
     };
-    let scene = match load_scene(path, &all) {
-        Ok(s) => s,
-        Err(e) if e.is_bad_input() => {
-            invalid(&mut row, &e);
-            return Ok(row);
-        }
-        Err(e) => return Err(e),
-    };
-    match run_scene(&scene, &mut |_| true) {
-        Ok(out) => {
-            row.extend(figures(&summarise_scene(&scene, &out), switches));
+    match run_summary(path, &all) {
+        Ok(summary) => {
+            row.extend(figures(&summary, switches));
             Ok(row)
         }
         Err(e) if e.is_bad_input() => {

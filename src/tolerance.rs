@@ -21,7 +21,7 @@
 use serde::Serialize;
 
 use crate::error::Result;
-use crate::run::{run_scene, summarise_scene};
+use crate::run::run_summary;
 use crate::scene::load_scene;
 use crate::sweep::{Dist, SweepSpec};
 
@@ -141,20 +141,11 @@ pub fn pearson(x: &[f64], y: &[f64]) -> Option<f64> {
     (sxx > 0.0 && syy > 0.0).then(|| sxy / (sxx * syy).sqrt())
 }
 
-/// Runs the tolerance study of the scene at `path` (`sets` for every run).
-pub fn tolerance(
-    path: &std::path::Path,
-    sets: &[String],
-    samples: usize,
-    seed: u64,
-    threads: usize,
-    done: &(dyn Fn(usize, usize) + Sync),
-) -> Result<ToleranceReport> {
-    let base = load_scene(path, sets)?;
-    let switches: Vec<String> = crate::sweep::figure_columns(&base)
-        .iter()
-        .filter_map(|c| c.strip_suffix("_response_s").map(String::from))
-        .collect();
+/// The draws of what operation and the housing's manufacture vary, about `base`'s
+/// values: both clearances (independent, normal, σ = [`CLEARANCE_SD`]), the supply
+/// pressure (normal, σ = [`SUPPLY_SD`]) and the oil temperature (uniform ±
+/// [`TEMPERATURE_HALF_RANGE_C`] °C). `vvl validate`'s tolerance criterion draws these.
+pub fn operating_dists(base: &crate::scene::Scene) -> Vec<(String, Dist)> {
     let h = &base.value["hydraulics"];
     let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     let (ca, cr, p, t) = (
@@ -163,7 +154,7 @@ pub fn tolerance(
         num(&h["supply_pressure_mpa_g"]),
         num(&h["oil_temperature_c"]),
     );
-    let mut dists = vec![
+    vec![
         (
             "hydraulics.clearance_axial_um".to_string(),
             Dist::Normal {
@@ -192,7 +183,21 @@ pub fn tolerance(
                 hi: t + TEMPERATURE_HALF_RANGE_C,
             },
         ),
-    ];
+    ]
+}
+
+/// Runs the tolerance study of the scene at `path` (`sets` for every run).
+pub fn tolerance(
+    path: &std::path::Path,
+    sets: &[String],
+    samples: usize,
+    seed: u64,
+    threads: usize,
+    done: &(dyn Fn(usize, usize) + Sync),
+) -> Result<ToleranceReport> {
+    let base = load_scene(path, sets)?;
+    let switches: Vec<String> = crate::sweep::switch_names(&base);
+    let mut dists = operating_dists(&base);
     if let Some(f) = base.value["mechanism"]["friction"].as_object() {
         for (k, v) in f {
             if let Some(mu) = v.as_f64().filter(|m| *m > 0.0) {
@@ -287,24 +292,17 @@ pub fn tolerance(
             min_lock_margin_mm: None,
             error: None,
         };
-        let run = load_scene(path, &all).and_then(|scene| {
-            let out = run_scene(&scene, &mut |_| true)?;
-            Ok(summarise_scene(&scene, &out))
-        });
-        match run {
+        match run_summary(path, &all) {
             Ok(sum) => {
                 s.pass = sum.verdict.pass;
                 s.error = sum.diagnosis.as_ref().map(ToString::to_string);
                 for (k, w) in sum.switches.iter().enumerate().take(switches.len()) {
                     s.responses[k] = w.response_s.filter(|_| w.reached);
                 }
-                s.min_lock_margin_mm = sum.mechanism.as_ref().and_then(|m| {
-                    m.valve_events
-                        .iter()
-                        .filter(|e| e.locked_throughout)
-                        .filter_map(|e| e.min_lock_margin_mm)
-                        .reduce(f64::min)
-                });
+                s.min_lock_margin_mm = sum
+                    .mechanism
+                    .as_ref()
+                    .and_then(crate::coupling::MechanismReport::min_held_lock_margin_mm);
             }
             Err(e) if e.is_bad_input() => s.error = Some(e.to_string()),
             Err(e) => return Err(e),

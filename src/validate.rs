@@ -10,10 +10,9 @@
 //!    scene's is higher): every commanded switch reaches its lock and the run completes
 //!    (the run's verdict);
 //! 3. **tolerance** (with a scene, `samples` > 0) — the schedule at the scene's supply
-//!    over Monte Carlo samples of what manufacturing and operation vary: both leakage
-//!    clearances (one draw, normal, σ = [`CLEARANCE_SD`] of the scene's), the supply
-//!    pressure (normal, σ = [`SUPPLY_SD`]) and the oil temperature (uniform ±
-//!    [`TEMPERATURE_HALF_RANGE_C`] °C); every sample's switches reach their locks. The
+//!    over Monte Carlo samples of what manufacturing and operation vary
+//!    ([`crate::tolerance::operating_dists`]: both leakage clearances, the supply
+//!    pressure, the oil temperature); every sample's switches reach their locks. The
 //!    draws are the sweep's ([`crate::sweep`]): a function of the seed and the sample.
 //!
 //! A profile that fails the geometry is not run (its runs would be refused): the
@@ -23,18 +22,11 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::geometry::{CheckParams, CheckReport, check};
-use crate::run::{run_scene, summarise_scene};
+use crate::run::run_summary;
 use crate::scene::{Profile, load_scene};
-use crate::sweep::{Dist, SweepSpec};
+use crate::sweep::SweepSpec;
+use crate::tolerance::{CLEARANCE_SD, SUPPLY_SD, TEMPERATURE_HALF_RANGE_C};
 
-/// Relative standard deviation of the clearances in the tolerance study: a die-cast
-/// housing's gap held to about ±15 % (3σ).
-pub const CLEARANCE_SD: f64 = 0.05;
-/// Relative standard deviation of the supply pressure: the gallery pressure of a warm
-/// engine at one speed varies by a few percent.
-pub const SUPPLY_SD: f64 = 0.05;
-/// Half range of the oil temperature (°C) about the scene's.
-pub const TEMPERATURE_HALF_RANGE_C: f64 = 10.0;
 /// The paper's minimum supply pressure (MPa gauge).
 pub const MIN_SUPPLY_MPA_G: f64 = 0.1;
 
@@ -108,9 +100,7 @@ impl ValidateReport {
 /// Whether a run of the scene at `path` with `sets` completes with every switch
 /// reached; its verdict line.
 fn schedule(path: &std::path::Path, sets: &[String]) -> Result<(bool, String)> {
-    let scene = load_scene(path, sets)?;
-    let out = run_scene(&scene, &mut |_| true)?;
-    let s = summarise_scene(&scene, &out);
+    let s = run_summary(path, sets)?;
     Ok((s.verdict.pass, s.verdict.text))
 }
 
@@ -197,47 +187,11 @@ pub fn validate(
         });
     }
     if samples > 0 {
-        let raw = &scene.value["hydraulics"];
-        let num = |k: &str| raw[k].as_f64().unwrap_or(f64::NAN);
-        let (ca, cr, t) = (
-            num("clearance_axial_um"),
-            num("clearance_radial_um"),
-            num("oil_temperature_c"),
-        );
         let spec = SweepSpec {
             axes: Vec::new(),
             samples,
             seed,
-            dists: vec![
-                (
-                    "hydraulics.clearance_axial_um".into(),
-                    Dist::Normal {
-                        mean: ca,
-                        sd: CLEARANCE_SD * ca,
-                    },
-                ),
-                (
-                    "hydraulics.clearance_radial_um".into(),
-                    Dist::Normal {
-                        mean: cr,
-                        sd: CLEARANCE_SD * cr,
-                    },
-                ),
-                (
-                    "hydraulics.supply_pressure_mpa_g".into(),
-                    Dist::Normal {
-                        mean: supply,
-                        sd: SUPPLY_SD * supply,
-                    },
-                ),
-                (
-                    "hydraulics.oil_temperature_c".into(),
-                    Dist::Uniform {
-                        lo: t - TEMPERATURE_HALF_RANGE_C,
-                        hi: t + TEMPERATURE_HALF_RANGE_C,
-                    },
-                ),
-            ],
+            dists: crate::tolerance::operating_dists(&scene),
         };
         let jobs = spec.jobs()?;
         let results = crate::study::parallel_map(&jobs, threads, |job| {

@@ -308,12 +308,7 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
             .filter(|e| e.at_lock)
             .map(|e| e.lift_error_percent.abs())
             .fold(0.0, f64::max);
-        let margin = m
-            .valve_events
-            .iter()
-            .filter(|e| e.locked_throughout)
-            .filter_map(|e| e.min_lock_margin_mm)
-            .fold(f64::INFINITY, f64::min);
+        let margin = m.min_held_lock_margin_mm().unwrap_or(f64::INFINITY);
         let pct = |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{v:.2} %"));
         writeln!(
             o,

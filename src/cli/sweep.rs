@@ -15,7 +15,9 @@ use clap::Args;
 use vvl::record::write_atomic;
 use vvl::scene::load_scene;
 use vvl::study::default_threads;
-use vvl::sweep::{Axis, Dist, Job, Shard, SweepSpec, figure_columns, header, json_line, run_job};
+use vvl::sweep::{
+    Axis, Dist, Job, Shard, SweepSpec, figure_columns, header, json_line, run_job, switch_names,
+};
 
 use super::EXIT_OK;
 use super::progress::StudyBar;
@@ -169,7 +171,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<u8> {
     }
     let keys = spec.keys();
     let figures = figure_columns(&base);
-    let switches = figures.iter().filter(|c| c.ends_with("_reached")).count();
+    let switches = switch_names(&base).len();
     let head = header(&keys, &figures);
     let jsonl = is_jsonl(&a.out);
     super::checked_outputs(

@@ -2,7 +2,7 @@
 //! the sprag cam of the rapier mechanism, whose contacts produce the load.
 //!
 //! [`Coupled::step`] is one mechanical step of length `dt` (`mechanism.step_s`; where
-//! the valve train is quiet, `mechanism.quiet_step_s`, see [`QuietPhase`]), in these
+//! the valve train is quiet, `mechanism.quiet_step_s`, see [`valve_stays_closed`]), in these
 //! phases, each timed in [`PhaseSeconds`]:
 //!
 //! 1. **controls** — mode commands due by now go to the valve (and become events);
@@ -34,7 +34,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::quiet::QuietPhase;
+use super::quiet::valve_stays_closed;
 use super::run::{
     Divergence, Event, EventDetector, EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup,
     Sample, VALVE_OPEN_M, diagnose_integrator, limits,
@@ -85,11 +85,8 @@ pub struct Coupled<'a> {
     per_row: usize,
     /// Fine steps of the whole run.
     n_steps: usize,
-    /// The lobe's base circle, with the quiet step ([`QuietPhase`]); None with the quiet
-    /// step off.
-    quiet: Option<(QuietPhase, u64)>,
-    /// Steps taken with the quiet step.
-    pub quiet_steps: usize,
+    /// The quiet step in fine steps (`MechanismSetup::quiet_multiple`; 1: off).
+    quiet_multiple: u64,
     last_out: Option<CircuitOutput>,
     last_drive: f64,
     separated: bool,
@@ -131,8 +128,7 @@ impl<'a> Coupled<'a> {
         };
         let per_row = (setup.output_step / mech.setup().rig.dt).round().max(1.0) as usize;
         let n_steps = (setup.t_end / mech.setup().rig.dt).round() as usize;
-        let q = mech.setup().quiet_multiple;
-        let quiet = (q > 1).then_some((QuietPhase, q));
+        let quiet_multiple = mech.setup().quiet_multiple;
         let first = sample(setup, &actuator, setup.initial_mode, None, 0.0, &row);
         let model = Self {
             setup,
@@ -144,8 +140,7 @@ impl<'a> Coupled<'a> {
             steps: 0,
             per_row,
             n_steps,
-            quiet,
-            quiet_steps: 0,
+            quiet_multiple,
             last_out: None,
             last_drive: 0.0,
             separated: false,
@@ -169,14 +164,23 @@ impl<'a> Coupled<'a> {
         self.steps >= self.n_steps
     }
 
+    /// Whether the sprag cam rests in the commanded mode's lock: the swing within its
+    /// response band and slower than [`QUIET_SWING_SPEED_RAD_S`].
+    fn at_rest_in_lock(&self) -> bool {
+        let (theta, omega) = self.mech.sprag_state();
+        omega.abs() <= QUIET_SWING_SPEED_RAD_S
+            && (theta - self.setup.target(self.mode)).abs() <= self.setup.response_band
+    }
+
     /// The next step's length in fine steps: the quiet step where it starts on its own
-    /// grid, fits the run, holds no command, starts with the valve seated and the lobe
-    /// stays on its base circle over it ([`QuietPhase`]); else 1.
+    /// grid, fits the run, holds no command, starts with the valve seated and the sprag
+    /// cam at rest in its lock, and the valve stays closed over it
+    /// ([`valve_stays_closed`]); else 1.
     fn step_multiple(&self) -> u64 {
-        let Some((phase, q)) = &self.quiet else {
+        let q = self.quiet_multiple as usize;
+        if q <= 1 {
             return 1;
-        };
-        let q = *q as usize;
+        }
         let dt = self.mech.setup().rig.dt;
         let t0 = self.steps as f64 * dt;
         let t1 = (self.steps + q) as f64 * dt;
@@ -190,16 +194,14 @@ impl<'a> Coupled<'a> {
             || command_inside
             || self.separated
             || self.previous.valve_lift > 0.1 * VALVE_OPEN_M
-            || self.mech.sprag_state().1.abs() > QUIET_SWING_SPEED_RAD_S
-            || (self.mech.sprag_state().0 - self.setup.target(self.mode)).abs()
-                > self.setup.response_band
+            || !self.at_rest_in_lock()
         {
             return 1;
         }
         let ms = self.mech.setup();
         let psi = self.mech.lever_angle();
         let pivot = ms.pivot_at(self.mech.retainer_h());
-        if phase.valve_stays_closed(ms, pivot, psi, t0, t1) {
+        if valve_stays_closed(ms, pivot, psi, t0, t1) {
             q as u64
         } else {
             1
@@ -216,7 +218,7 @@ impl<'a> Coupled<'a> {
         };
         let t = self.mech.t;
         let multiple = self.step_multiple();
-        if self.quiet.is_some() {
+        if self.quiet_multiple > 1 {
             self.mech.set_step_multiple(multiple);
         }
         let dt = self.mech.world.integration_parameters.dt;
@@ -269,9 +271,6 @@ impl<'a> Coupled<'a> {
         // 4. rapier
         let theta_before = self.mech.step_rapier();
         self.steps += multiple as usize;
-        if multiple > 1 {
-            self.quiet_steps += 1;
-        }
         lap(&mut self.times.rapier);
 
         // 5. read-out

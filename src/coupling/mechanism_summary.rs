@@ -109,6 +109,26 @@ pub struct MechanismReport {
     pub levels_mm: LiftLevels,
 }
 
+impl MechanismReport {
+    /// The smallest lock margin held through a valve event (mm): over the events the
+    /// sprag cam stayed locked throughout; None without one.
+    pub fn min_held_lock_margin_mm(&self) -> Option<f64> {
+        self.valve_events
+            .iter()
+            .filter(|e| e.locked_throughout)
+            .filter_map(|e| e.min_lock_margin_mm)
+            .reduce(f64::min)
+    }
+
+    /// The largest retainer load on the sprag cam over the valve events (N).
+    pub fn peak_sprag_load_n(&self) -> Option<f64> {
+        self.valve_events
+            .iter()
+            .map(|e| e.peak_sprag_load_n)
+            .reduce(f64::max)
+    }
+}
+
 /// Touching the retainer at one point of a flank: not locked, and not within three
 /// patch tolerances of lying flush on a lock facet (there the compliant contact already
 /// bears on both ends of the facet while the geometry still sees its corner: the

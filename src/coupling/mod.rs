@@ -20,7 +20,8 @@ pub use mechanism_summary::{
     mechanism_report,
 };
 pub use quiet::{
-    QUIET_INERTIA_FRACTION, QUIET_LASH_FRACTION, QUIET_MARGIN_RAD, QUIET_SAMPLES, QuietPhase,
+    QUIET_INERTIA_FRACTION, QUIET_LASH_FRACTION, QUIET_MARGIN_RAD, QUIET_SAMPLES,
+    valve_stays_closed,
 };
 pub use run::{
     CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, Event, EventDetector, EventField,

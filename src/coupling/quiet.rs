@@ -36,43 +36,30 @@ pub const QUIET_LASH_FRACTION: f64 = 0.5;
 /// inertia on the lobe's flanks sank the contact 0.13 mm within a quiet step).
 pub const QUIET_INERTIA_FRACTION: f64 = 0.1;
 
-/// The quiet-step test of a mechanism (stateless; a type so that it can hold tables).
-#[derive(Debug, Clone, Default)]
-pub struct QuietPhase;
-
-impl QuietPhase {
-    /// Whether the valve stays closed, by the analytic chain, from `t0` to `t1` (s)
-    /// with the pivot at `pivot` (world, m) and the lever now at `psi` (rad).
-    pub fn valve_stays_closed(
-        &self,
-        ms: &MechanismSetup,
-        pivot: Vec2,
-        psi: f64,
-        t0: f64,
-        t1: f64,
-    ) -> bool {
-        let ch = &ms.chain;
-        let phi0 = ms.cam_angle0 + ms.cam_speed * t0;
-        let phi1 = ms.cam_angle0 + ms.cam_speed * t1 + QUIET_MARGIN_RAD;
-        let limit = (1.0 - QUIET_LASH_FRACTION) * ch.lash;
-        let dphi = (phi1 - phi0) / (QUIET_SAMPLES - 1) as f64;
-        let mut angles = [0.0; QUIET_SAMPLES];
-        let mut guess = psi;
-        for (k, slot) in angles.iter_mut().enumerate() {
-            match ch.lever_angle(phi0 + dphi * k as f64, pivot, guess) {
-                Some(p) if ch.contour(p).0 < limit => (guess, *slot) = (p, p),
-                _ => return false,
-            }
+/// Whether the valve stays closed, by the analytic chain, from `t0` to `t1` (s)
+/// with the pivot at `pivot` (world, m) and the lever now at `psi` (rad).
+pub fn valve_stays_closed(ms: &MechanismSetup, pivot: Vec2, psi: f64, t0: f64, t1: f64) -> bool {
+    let ch = &ms.chain;
+    let phi0 = ms.cam_angle0 + ms.cam_speed * t0;
+    let phi1 = ms.cam_angle0 + ms.cam_speed * t1 + QUIET_MARGIN_RAD;
+    let limit = (1.0 - QUIET_LASH_FRACTION) * ch.lash;
+    let dphi = (phi1 - phi0) / (QUIET_SAMPLES - 1) as f64;
+    let mut angles = [0.0; QUIET_SAMPLES];
+    let mut guess = psi;
+    for (k, slot) in angles.iter_mut().enumerate() {
+        match ch.lever_angle(phi0 + dphi * k as f64, pivot, guess) {
+            Some(p) if ch.contour(p).0 < limit => (guess, *slot) = (p, p),
+            _ => return false,
         }
-        // The lever's angular acceleration on the lobe, against the return spring.
-        let w2 = ms.cam_speed * ms.cam_speed;
-        for k in 1..QUIET_SAMPLES - 1 {
-            let alpha = (angles[k + 1] - 2.0 * angles[k] + angles[k - 1]) / (dphi * dphi) * w2;
-            let spring = ms.return_spring.torque(pivot, angles[k]).abs();
-            if ms.lever_inertia * alpha.abs() > QUIET_INERTIA_FRACTION * spring {
-                return false;
-            }
-        }
-        true
     }
+    // The lever's angular acceleration on the lobe, against the return spring.
+    let w2 = ms.cam_speed * ms.cam_speed;
+    for k in 1..QUIET_SAMPLES - 1 {
+        let alpha = (angles[k + 1] - 2.0 * angles[k] + angles[k - 1]) / (dphi * dphi) * w2;
+        let spring = ms.return_spring.torque(pivot, angles[k]).abs();
+        if ms.lever_inertia * alpha.abs() > QUIET_INERTIA_FRACTION * spring {
+            return false;
+        }
+    }
+    true
 }

@@ -75,7 +75,7 @@ pub struct MechanismSetup {
     pub min_width: f64,
     /// The step while the valve train is quiet, in fine steps `rig.dt`
     /// (`mechanism.quiet_step_s`; 1: always the fine step). See
-    /// [`crate::coupling::QuietPhase`].
+    /// [`crate::coupling::valve_stays_closed`].
     pub quiet_multiple: u64,
 }
 

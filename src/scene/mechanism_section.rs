@@ -18,7 +18,7 @@
 //!               "recycling": false, "solver_iterations": 1,
 //!               "pgs_iterations": 8},
 //!   "step_s": 5e-5, "quiet_step_s": 2.5e-4 (optional: the step where the valve train
-//!   is quiet, `coupling::QuietPhase`; default step_s), "max_penetration_mm": 0.1,
+//!   is quiet, `coupling::valve_stays_closed`; default step_s), "max_penetration_mm": 0.1,
 //!   "lock_patch_tolerance_um": 2.0
 //! }
 //! ```

@@ -956,23 +956,61 @@ fn every_csv_cell_round_trips_and_is_at_most_25_characters() {
     assert_eq!(vvl::record::cell(-0.0), "0");
 }
 
+/// A table-load run of the reference with `sets`, its CSV and summary written into
+/// `dir` as `a.csv` and `a.json`: the CSV's path and the summary.
+fn run_to_files(dir: &std::path::Path, sets: &[&str]) -> (std::path::PathBuf, serde_json::Value) {
+    let (csv, out) = (dir.join("a.csv"), dir.join("a.json"));
+    let mut args: Vec<&str> = sets.to_vec();
+    args.extend([
+        "--csv",
+        csv.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let r = run_args(&args);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let summary = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    (csv, summary)
+}
+
+/// The effective scene `scene` saved in a directory of its own and run as is: its CSV
+/// bytes and summary.
+fn rerun_effective(scene: &serde_json::Value) -> (Vec<u8>, serde_json::Value) {
+    let elsewhere = tempdir();
+    let path = elsewhere.path().join("effective.json");
+    std::fs::write(&path, serde_json::to_string_pretty(scene).unwrap()).unwrap();
+    let (csv, out) = (
+        elsewhere.path().join("b.csv"),
+        elsewhere.path().join("b.json"),
+    );
+    let r = vvl([
+        "run",
+        path.to_str().unwrap(),
+        "--quiet",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    (
+        std::fs::read(&csv).unwrap(),
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap(),
+    )
+}
+
 #[test]
 fn the_summarys_effective_scene_reproduces_the_run() {
     let dir = tempdir();
-    let (csv_a, out_a) = (dir.path().join("a.csv"), dir.path().join("a.json"));
-    let r = run_args(&[
-        "--set",
-        "sim.t_end_s=1.5",
-        "--set",
-        "hydraulics.supply_pressure_mpa_g=0.15",
-        "--csv",
-        csv_a.to_str().unwrap(),
-        "--out",
-        out_a.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let a: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out_a).unwrap()).unwrap();
+    let (csv_a, a) = run_to_files(
+        dir.path(),
+        &[
+            "--set",
+            "sim.t_end_s=1.5",
+            "--set",
+            "hydraulics.supply_pressure_mpa_g=0.15",
+        ],
+    );
     let p = a["provenance"].clone();
     let p = &p;
     assert_eq!(p["vvl_version"], env!("CARGO_PKG_VERSION"));
@@ -1007,31 +1045,9 @@ fn the_summarys_effective_scene_reproduces_the_run() {
     assert_eq!(side["provenance"], a["provenance"]);
     // Saved anywhere, the effective scene runs as is, and gives the same rows and the
     // same summary but for the provenance.
-    let elsewhere = tempdir();
-    let scene_b = elsewhere.path().join("effective.json");
-    std::fs::write(
-        &scene_b,
-        serde_json::to_string_pretty(&p["effective_scene"]).unwrap(),
-    )
-    .unwrap();
-    let (csv_b, out_b) = (dir.path().join("b.csv"), dir.path().join("b.json"));
-    let r = vvl([
-        "run",
-        scene_b.to_str().unwrap(),
-        "--quiet",
-        "--csv",
-        csv_b.to_str().unwrap(),
-        "--out",
-        out_b.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    assert_eq!(
-        std::fs::read(&csv_a).unwrap(),
-        std::fs::read(&csv_b).unwrap(),
-        "CSV differs"
-    );
-    let mut b: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out_b).unwrap()).unwrap();
+    let (csv_b, mut b) = rerun_effective(&p["effective_scene"]);
+    assert_eq!(std::fs::read(&csv_a).unwrap(), csv_b, "CSV differs");
+    let b_inputs = b["provenance"]["inputs"].clone();
     assert_eq!(b["provenance"]["overrides"], serde_json::json!([]));
     let mut a = a;
     a.as_object_mut().unwrap().remove("provenance");
@@ -1047,10 +1063,6 @@ fn the_summarys_effective_scene_reproduces_the_run() {
                 .ends_with("mechanism_sprag.json")
         })
         .unwrap();
-    let b_inputs =
-        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&out_b).unwrap())
-            .unwrap()["provenance"]["inputs"]
-            .clone();
     let profile_b = b_inputs
         .as_array()
         .unwrap()
@@ -1135,20 +1147,15 @@ fn vvl_diff_of_a_run_against_itself_is_empty_and_names_the_switches_that_moved()
 #[test]
 fn profile_keys_are_scene_keys_and_the_effective_scene_keeps_them() {
     let dir = tempdir();
-    let (csv_a, out_a) = (dir.path().join("a.csv"), dir.path().join("a.json"));
-    let r = run_args(&[
-        "--set",
-        "sim.t_end_s=0.6",
-        "--set",
-        "sprag_profile.facets.4.distance_mm=10.05",
-        "--csv",
-        csv_a.to_str().unwrap(),
-        "--out",
-        out_a.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let a: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out_a).unwrap()).unwrap();
+    let (csv_a, a) = run_to_files(
+        dir.path(),
+        &[
+            "--set",
+            "sim.t_end_s=0.6",
+            "--set",
+            "sprag_profile.facets.4.distance_mm=10.05",
+        ],
+    );
     let eff = &a["provenance"]["effective_scene"];
     assert_eq!(
         eff["sprag_profile_overrides"],
@@ -1162,21 +1169,7 @@ fn profile_keys_are_scene_keys_and_the_effective_scene_keeps_them() {
             != p["switches"][0]["lift_held_mm"].as_f64().unwrap()
     );
     // Saved and run again, the effective scene gives the same rows.
-    let scene_b = dir.path().join("effective.json");
-    std::fs::write(&scene_b, serde_json::to_string_pretty(eff).unwrap()).unwrap();
-    let csv_b = dir.path().join("b.csv");
-    let r = vvl([
-        "run",
-        scene_b.to_str().unwrap(),
-        "--quiet",
-        "--csv",
-        csv_b.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    assert_eq!(
-        std::fs::read(&csv_a).unwrap(),
-        std::fs::read(&csv_b).unwrap()
-    );
+    assert_eq!(std::fs::read(&csv_a).unwrap(), rerun_effective(eff).0);
     // A key the profile does not have is an error naming the profile file.
     let r = run_args(&["--set", "sprag_profile.facets.9.distance_mm=10"]);
     assert_eq!(r.code, 2);

@@ -8,10 +8,10 @@ use crate::common::{tempdir, vvl};
 
 const SCENE: &str = "scenes/reference.json";
 
-/// `vvl sweep` of the reference with the table load over 1.4 s (two switches), `extra`
-/// arguments added; its output at `out`.
-fn sweep(out: &Path, extra: &[&str]) -> crate::common::Run {
-    let mut a = vec![
+/// The arguments of `vvl sweep` of the reference with the table load over 1.4 s (two
+/// switches), `extra` added, its output at `out`.
+fn sweep_args(out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = [
         "sweep",
         SCENE,
         "--quiet",
@@ -20,10 +20,18 @@ fn sweep(out: &Path, extra: &[&str]) -> crate::common::Run {
         "--set",
         "sim.t_end_s=1.4",
         "--out",
-        out.to_str().unwrap(),
-    ];
-    a.extend_from_slice(extra);
-    vvl(a)
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    a.push(out.to_string_lossy().into_owned());
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+/// Runs [`sweep_args`].
+fn sweep(out: &Path, extra: &[&str]) -> crate::common::Run {
+    vvl(sweep_args(out, extra))
 }
 
 /// The lines of a sweep's CSV after its header, sorted by index.
@@ -179,21 +187,7 @@ fn a_sweep_interrupted_by_a_signal_keeps_whole_rows_and_resumes() {
         "--threads",
         "1",
     ];
-    let mut args: Vec<String> = [
-        "sweep",
-        SCENE,
-        "--quiet",
-        "--set",
-        "load.model=\"table\"",
-        "--set",
-        "sim.t_end_s=1.4",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(out.to_string_lossy().into_owned());
-    args.extend(vary.iter().map(|s| s.to_string()));
+    let args = sweep_args(&out, &vary);
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_vvl"))
         .current_dir(crate::common::repo())
         .args(&args)
