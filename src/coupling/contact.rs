@@ -49,10 +49,12 @@ use crate::mechanism::{
 /// (s): the step times are whole multiples of `dt`, the command times decimal numbers.
 pub const COMMAND_TIME_TOLERANCE_S: f64 = 1e-12;
 
-/// How long after a valve separation began a stop is still blamed on it (s): a valve
-/// that floated lands hard, and the load it throws at the sprag cam can trip a limit a
-/// few milliseconds later.
-pub const SEPARATION_BLAME_S: f64 = 0.01;
+/// How many camshaft revolutions after a valve separation began a stop is still blamed
+/// on it: a valve that floats lands hard at every event or every other one, and the
+/// load it throws at the sprag cam builds up over a few events before it trips a limit
+/// (at 11 000 rpm the trapped oil's pressure passed 1 MPa two revolutions after the
+/// last separation). At the design speeds no valve separates at all.
+pub const SEPARATION_BLAME_REVOLUTIONS: f64 = 3.0;
 
 /// What a step produced.
 #[derive(Debug, Clone)]
@@ -321,12 +323,15 @@ impl<'a> Coupled<'a> {
         }
     }
 
-    /// A stop during or shortly after a valve separation names it as the likely cause
-    /// (valve float: the springs cannot hold the valve train at this speed).
+    /// A stop during a valve separation or within [`SEPARATION_BLAME_REVOLUTIONS`]
+    /// camshaft revolutions after one began names it as the likely cause (valve float:
+    /// the springs cannot hold the valve train at this speed).
     fn with_separation(&self, mut d: Divergence) -> Divergence {
+        let revolution = std::f64::consts::TAU / self.mech.setup().cam_speed.abs();
         if let Some(t0) = self.separation_started
-            && (self.separated || d.t_s - t0 < SEPARATION_BLAME_S)
+            && (self.separated || d.t_s - t0 < SEPARATION_BLAME_REVOLUTIONS * revolution)
         {
+            let t0 = super::run::grid_time(t0, self.mech.setup().rig.dt);
             d.detail.push_str(&format!(
                 "; the valve had lost contact with the intermediate cam and the seat at t = {t0} s (valve float: the springs cannot hold the valve train at this speed), the likely cause"
             ));

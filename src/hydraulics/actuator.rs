@@ -17,6 +17,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::circuit::{Circuit, CircuitOutput, CircuitParams};
+use super::dense_lu::DenseLu;
 use super::integrator::{Dirk, IntegratorError, OdeSystem, Stats, Workspace, difference_jacobian};
 use super::valve::Mode;
 
@@ -116,7 +117,13 @@ pub struct Actuator {
     spool_target: f64,
     /// LU of `I − dt·J` for [`Actuator::sensitivity`], with the Jacobian generation and
     /// `dt` it was made for.
-    sens_lu: Option<(u64, f64, nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>)>,
+    sens_lu: Option<(u64, f64, DenseLu)>,
+    /// `f(y)` and the drive torque at the end of the last [`Actuator::advance`], with the
+    /// rotor's `(θ, θ')` they were evaluated at: [`Actuator::sensitivity`] at the same
+    /// point reuses them instead of evaluating the circuit twice more.
+    end_eval: Option<(f64, f64, DVector<f64>, f64)>,
+    /// Scratch vectors of [`Actuator::sensitivity`].
+    scratch: [DVector<f64>; 2],
     /// Integrator statistics so far.
     pub stats: Stats,
 }
@@ -125,7 +132,8 @@ impl Actuator {
     /// An actuator resting in `mode`'s position.
     pub fn new(params: CircuitParams, mode: Mode, integrator: Dirk, initial_step: f64) -> Self {
         let circuit = Circuit::new(params, 0);
-        let mut y = DVector::zeros(circuit.layout.end);
+        let n = circuit.layout.end;
+        let mut y = DVector::zeros(n);
         circuit.initial_state(mode, y.as_mut_slice());
         let ws = Workspace::new(circuit.layout.end);
         Actuator {
@@ -136,6 +144,8 @@ impl Actuator {
             h: initial_step,
             spool_target: mode.spool(),
             sens_lu: None,
+            end_eval: None,
+            scratch: [DVector::zeros(n), DVector::zeros(n)],
             stats: Stats::default(),
         }
     }
@@ -144,6 +154,7 @@ impl Actuator {
     pub fn command(&mut self, mode: Mode) {
         self.spool_target = mode.spool();
         self.ws.invalidate();
+        self.end_eval = None;
     }
 
     /// The circuit's state (layout in [`Circuit::layout`]).
@@ -162,15 +173,24 @@ impl Actuator {
     /// while that Jacobian is kept), else a difference one.
     pub fn sensitivity(&mut self, t: f64, dt: f64, theta: f64, omega: f64) -> (f64, f64) {
         let n = self.circuit.layout.end;
-        let frozen = |theta: f64, omega: f64| FrozenRotor {
-            circuit: &self.circuit,
-            theta,
-            omega,
-            spool_target: self.spool_target,
+        // f(y) and T(y) at (θ, θ'): the end of the last advance when it was made there.
+        let (f0, t0) = match self.end_eval.take() {
+            Some((th, om, f0, t0)) if th == theta && om == omega => (f0, t0),
+            _ => {
+                let mut f0 = DVector::zeros(n);
+                let t0 = self
+                    .circuit
+                    .eval(
+                        theta,
+                        omega,
+                        self.y.as_slice(),
+                        self.spool_target,
+                        f0.as_mut_slice(),
+                    )
+                    .drive_torque;
+                (f0, t0)
+            }
         };
-        let base = frozen(theta, omega);
-        let mut f0 = DVector::zeros(n);
-        base.rhs(t, &self.y, &mut f0);
         // The LU of I − dt·J is reused while the integrator keeps its Jacobian.
         let cached = match (self.ws.jacobian(), &self.sens_lu) {
             (Some((_, g)), Some((cg, cdt, _))) => *cg == g && *cdt == dt,
@@ -178,43 +198,53 @@ impl Actuator {
         };
         if !cached {
             let (lu, generation) = match self.ws.jacobian() {
-                Some((j, g)) => ((DMatrix::identity(n, n) - j * dt).lu(), g),
+                Some((j, g)) => (DenseLu::shifted(1.0, -dt, j), g),
                 None => {
+                    let base = FrozenRotor {
+                        circuit: &self.circuit,
+                        theta,
+                        omega,
+                        spool_target: self.spool_target,
+                    };
                     let mut m = DMatrix::zeros(n, n);
                     difference_jacobian(&base, t, &self.y, &f0, &mut m);
                     // No generation for a private Jacobian: recomputed next time.
-                    ((DMatrix::identity(n, n) - m * dt).lu(), u64::MAX)
+                    (DenseLu::shifted(1.0, -dt, &m), u64::MAX)
                 }
             };
             self.sens_lu = Some((generation, dt, lu));
         }
-        let Some((_, _, lu)) = &self.sens_lu else {
-            return (0.0, 0.0);
-        };
-        let mut dy = vec![0.0; n];
-        let t0 = self
-            .circuit
-            .eval(theta, omega, self.y.as_slice(), self.spool_target, &mut dy)
-            .drive_torque;
-        let mut d = |theta_p: f64, omega_p: f64, delta: f64| -> f64 {
-            let mut fp = DVector::zeros(n);
-            frozen(theta_p, omega_p).rhs(t, &self.y, &mut fp);
-            let rhs = (fp - &f0) * dt;
-            let Some(s) = lu.solve(&rhs) else {
-                return 0.0;
+        let result = if let Some((_, _, lu)) = &self.sens_lu {
+            let [fp, y1] = &mut self.scratch;
+            let circuit = &self.circuit;
+            let (y, spool) = (&self.y, self.spool_target);
+            let mut d = |theta_p: f64, omega_p: f64, delta: f64| -> f64 {
+                circuit.eval(theta_p, omega_p, y.as_slice(), spool, fp.as_mut_slice());
+                // δy = (I − dt·J)⁻¹ dt·(f(y, p + δp) − f(y, p)).
+                for k in 0..n {
+                    fp[k] = (fp[k] - f0[k]) * dt;
+                }
+                if !lu.solve_mut(fp) {
+                    return 0.0;
+                }
+                for k in 0..n {
+                    y1[k] = y[k] + fp[k];
+                }
+                let t1 = circuit
+                    .eval(theta_p, omega_p, y1.as_slice(), spool, fp.as_mut_slice())
+                    .drive_torque;
+                (t1 - t0) / delta
             };
-            let y1 = &self.y + s;
-            let t1 = self
-                .circuit
-                .eval(theta_p, omega_p, y1.as_slice(), self.spool_target, &mut dy)
-                .drive_torque;
-            (t1 - t0) / delta
+            const D_THETA: f64 = 1e-6;
+            const D_OMEGA: f64 = 1e-4;
+            let dtheta = d(theta + D_THETA, omega, D_THETA);
+            let domega = d(theta, omega + D_OMEGA, D_OMEGA);
+            (dtheta, domega)
+        } else {
+            (0.0, 0.0)
         };
-        const D_THETA: f64 = 1e-6;
-        const D_OMEGA: f64 = 1e-4;
-        let dtheta = d(theta + D_THETA, omega, D_THETA);
-        let domega = d(theta, omega + D_OMEGA, D_OMEGA);
-        (dtheta, domega)
+        self.end_eval = Some((theta, omega, f0, t0));
+        result
     }
 
     /// Advances from `t` over `dt` with the rotor at `theta` (rad) turning at `omega`
@@ -241,9 +271,18 @@ impl Actuator {
             &mut self.stats,
             &mut self.ws,
         )?;
-        let mut dy = vec![0.0; self.y.len()];
-        Ok(self
-            .circuit
-            .eval(theta, omega, self.y.as_slice(), self.spool_target, &mut dy))
+        let mut dy = match self.end_eval.take() {
+            Some((_, _, v, _)) => v,
+            None => DVector::zeros(self.y.len()),
+        };
+        let out = self.circuit.eval(
+            theta,
+            omega,
+            self.y.as_slice(),
+            self.spool_target,
+            dy.as_mut_slice(),
+        );
+        self.end_eval = Some((theta, omega, dy, out.drive_torque));
+        Ok(out)
     }
 }

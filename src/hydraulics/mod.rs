@@ -12,12 +12,14 @@
 //! * [`Circuit`] — everything connected, with [`Layout`] of its states;
 //! * [`Actuator`] — the circuit advanced one mechanical step at a time with the rotor's
 //!   θ, θ' given (the coupled model's interface);
-//! * [`Dirk`] — the L-stable stiff integrators (ESDIRK3, SDIRK2).
+//! * [`Dirk`] — the L-stable stiff integrators (ESDIRK3, SDIRK2), with [`DenseLu`] for
+//!   their small Newton matrices.
 
 mod actuator;
 mod check_valve;
 mod circuit;
 mod conduit;
+mod dense_lu;
 mod fluid;
 mod integrator;
 mod leakage;
@@ -34,6 +36,7 @@ pub use circuit::{
     Line, PRESSURE_SCALE_PA, PerChamber, PerLine, VolumeBalance,
 };
 pub use conduit::Conduit;
+pub use dense_lu::DenseLu;
 pub use fluid::Fluid;
 pub use integrator::{
     Dirk, IntegratorError, Method, OdeSystem, Stats, Workspace, difference_jacobian,

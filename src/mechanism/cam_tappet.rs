@@ -3,7 +3,8 @@
 //!
 //! The camshaft is a velocity-driven kinematic body turning at ω about its axis (its
 //! centre of mass put on the axis with additional mass properties, or the axis would
-//! orbit); the lobe is a convex polygon from [`super::flat_follower_outline`]; the
+//! orbit); the lobe is a convex polygon from [`super::flat_follower_outline`] (the
+//! mechanism's [`FastPolygon`]: the same faces as parry's, found by binary search); the
 //! tappet is a dynamic body on a prismatic joint along −y with a half-space face (normal
 //! +y), pushed up by a spring `F = F₀ + k·x` evaluated at mid-step (`x + ẋ·dt/2`, which
 //! removes the `k·v·dt/2` bias of a start-of-step force). Analytic reference: the lift
@@ -15,8 +16,9 @@
 use rapier2d_f64::na::Unit;
 use rapier2d_f64::prelude::*;
 
+use super::fast_polygon::FastPolygon;
 use super::lobe::LiftTable;
-use super::rig::{LOCKED_ROTATION_INERTIA, NO_MASS, RigSettings, add_turning_cam};
+use super::rig::{LOCKED_ROTATION_INERTIA, NO_MASS, RigSettings, add_turning_shape_at, polygon};
 use crate::geometry::Vec2;
 
 /// The tappet and its spring (SI).
@@ -55,7 +57,9 @@ impl CamTappetRig {
         s: RigSettings,
     ) -> Option<Self> {
         let mut world = s.world();
-        let cam = add_turning_cam(&mut world, outline, 0.0, omega)?;
+        // The mechanism's lobe shape: binary-search support queries (fast_polygon).
+        let shape = SharedShape::new(FastPolygon::new(polygon(outline)?));
+        let (_, cam) = add_turning_shape_at(&mut world, shape, Vec2::zeros(), 0.0, omega)?;
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());
         let tappet = world.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -128,49 +132,133 @@ pub fn analytic(table: &LiftTable, omega: f64, spring: Tappet, t: f64) -> (f64, 
     )
 }
 
+/// The measurement rig of docs/model.md (*rapier as we use it*): a 15 mm base circle
+/// with an 8 mm cycloidal lift over 120° rise + 120° fall, turning at 1000 rpm, a 50 g
+/// tappet on a 30 N/mm spring with 200 N preload. Accuracy is measured against
+/// [`analytic`] over one cam revolution: the largest lift error and the RMS error of
+/// the contact force filtered over 0.5 ms (a centred box filter of the simulated force
+/// against the analytic force at the window's middle), relative to the analytic RMS.
+#[derive(Debug, Clone)]
+pub struct CamRig {
+    /// The lift law.
+    pub table: LiftTable,
+    /// Base circle radius (m).
+    pub base_radius: f64,
+    /// Cam speed (rad/s).
+    pub omega: f64,
+    /// Tappet and spring.
+    pub spring: Tappet,
+}
+
+/// What one measurement of a [`CamRig`] gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigMeasurement {
+    /// Largest lift error over the revolution (m).
+    pub max_lift_error_m: f64,
+    /// RMS error of the 0.5 ms filtered contact force, relative.
+    pub force_rms_error: f64,
+    /// Wall time per simulated second of the stepping alone (s/s).
+    pub wall_per_sim_s: f64,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+/// Width of the box filter of the contact force (s).
+pub const FORCE_FILTER_S: f64 = 0.5e-3;
+
+impl CamRig {
+    /// The reference rig (struct docs).
+    pub fn reference() -> Self {
+        Self {
+            // 720 rows of 0.5°: the spline's error is far below the µm.
+            table: LiftTable::cycloidal(8e-3, 120f64.to_radians(), 720)
+                .expect("the rig's fixed table is valid"),
+            base_radius: 15e-3,
+            omega: 1000.0 / 60.0 * std::f64::consts::TAU,
+            spring: Tappet {
+                mass_kg: 0.05,
+                rate_n_m: 30e3,
+                preload_n: 200.0,
+            },
+        }
+    }
+
+    /// One cam revolution (s).
+    pub fn revolution_s(&self) -> f64 {
+        std::f64::consts::TAU / self.omega
+    }
+
+    /// The lobe as a polygon of `vertices` vertices (cam frame, m).
+    pub fn outline(&self, vertices: usize) -> Result<Vec<Vec2>, super::lobe::LobeError> {
+        super::flat_follower_outline(&self.table, self.base_radius, vertices)
+    }
+
+    /// Runs one revolution with `settings` and a lobe of `vertices` vertices and measures
+    /// it against the analytic motion (struct docs of [`CamRig`]). None when rapier
+    /// refuses the outline.
+    pub fn measure(&self, vertices: usize, settings: RigSettings) -> Option<RigMeasurement> {
+        let outline = self.outline(vertices).ok()?;
+        let start = analytic_motion(&self.table, self.omega, 0.0);
+        let mut rig = CamTappetRig::new(
+            &outline,
+            self.base_radius,
+            self.omega,
+            self.spring,
+            start,
+            settings,
+        )?;
+        let steps = (self.revolution_s() / settings.dt).round() as usize;
+        let mut rows = Vec::with_capacity(steps);
+        let started = std::time::Instant::now();
+        for _ in 0..steps {
+            let f = rig.step();
+            rows.push((rig.t, rig.lift(), f));
+        }
+        let wall = started.elapsed().as_secs_f64();
+        let mut max_lift_err = 0.0f64;
+        let mut forces = Vec::with_capacity(steps);
+        for &(t, lift, f) in &rows {
+            let (l, fa) = analytic(&self.table, self.omega, self.spring, t);
+            max_lift_err = max_lift_err.max((lift - l).abs());
+            forces.push((f, fa));
+        }
+        Some(RigMeasurement {
+            max_lift_error_m: max_lift_err,
+            force_rms_error: filtered_rms_error(&forces, settings.dt),
+            wall_per_sim_s: wall / (steps as f64 * settings.dt),
+            steps,
+        })
+    }
+}
+
+/// The RMS error of `(simulated, analytic)` forces per step of `dt`, the simulated one
+/// box-filtered over [`FORCE_FILTER_S`] and compared with the analytic one at the
+/// window's middle, relative to the analytic RMS.
+pub fn filtered_rms_error(forces: &[(f64, f64)], dt: f64) -> f64 {
+    let k = ((FORCE_FILTER_S / dt).round() as usize).max(1);
+    let (mut sq, mut sq_ref) = (0.0, 0.0);
+    for w in forces.windows(k) {
+        let f = w.iter().map(|x| x.0).sum::<f64>() / k as f64;
+        let fa = w[k / 2].1;
+        sq += (f - fa).powi(2);
+        sq_ref += fa * fa;
+    }
+    (sq / sq_ref).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mechanism::flat_follower_outline;
-    use std::f64::consts::TAU;
 
     /// Max lift error (m) and 0.5 ms-filtered force RMS error (relative) over one cam
     /// revolution of the measurement rig with `settings`.
     fn rig_errors(settings: RigSettings) -> (f64, f64) {
-        let table = crate::mechanism::lobe::tests::cycloidal(8e-3, 120f64.to_radians(), 720);
-        let outline = flat_follower_outline(&table, 15e-3, 3607).unwrap();
-        let omega = 1000.0 / 60.0 * TAU;
-        let spring = Tappet {
-            mass_kg: 0.05,
-            rate_n_m: 30e3,
-            preload_n: 200.0,
-        };
-        let start = analytic_motion(&table, omega, 0.0);
-        let mut rig = CamTappetRig::new(&outline, 15e-3, omega, spring, start, settings).unwrap();
-        let steps = (TAU / omega / settings.dt).round() as usize;
-        let mut max_lift_err = 0.0f64;
-        let mut forces = Vec::new();
-        let started = std::time::Instant::now();
-        for _ in 0..steps {
-            let f = rig.step();
-            let (l, fa) = analytic(&table, omega, spring, rig.t);
-            max_lift_err = max_lift_err.max((rig.lift() - l).abs());
-            forces.push((f, fa));
-        }
-        let per_step = started.elapsed().as_secs_f64() / steps as f64;
-        let k = ((0.5e-3 / settings.dt).round() as usize).max(1);
-        let (mut sq, mut sq_ref) = (0.0, 0.0);
-        for w in forces.windows(k) {
-            let f = w.iter().map(|x| x.0).sum::<f64>() / k as f64;
-            let fa = w[k / 2].1;
-            sq += (f - fa).powi(2);
-            sq_ref += fa * fa;
-        }
-        let rms = (sq / sq_ref).sqrt();
+        let m = CamRig::reference().measure(3607, settings).unwrap();
         eprintln!(
-            "{settings:?}: max lift error {max_lift_err:e} m, force RMS error {rms:e}, {per_step:e} s/step"
+            "{settings:?}: max lift error {:e} m, force RMS error {:e}, {:e} s per simulated s",
+            m.max_lift_error_m, m.force_rms_error, m.wall_per_sim_s
         );
-        (max_lift_err, rms)
+        (m.max_lift_error_m, m.force_rms_error)
     }
 
     #[test]

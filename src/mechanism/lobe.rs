@@ -59,6 +59,26 @@ pub enum LobeError {
 }
 
 impl LiftTable {
+    /// A cycloidal rise and fall of `lift` (m) over `beta` (rad) each, dwell otherwise,
+    /// tabulated at `n` equal steps of the revolution: `L = lift·(u − sin(2πu)/2π)`,
+    /// `u` rising 0 → 1 over the rise and falling back over the fall (the measurement
+    /// rig's lobe, [`super::cam_tappet::CamRig`]).
+    pub fn cycloidal(lift: f64, beta: f64, n: usize) -> Result<LiftTable, LobeError> {
+        let f = |psi: f64| {
+            let u = if psi < beta {
+                psi / beta
+            } else if psi < 2.0 * beta {
+                2.0 - psi / beta
+            } else {
+                0.0
+            };
+            lift * (u - (TAU * u).sin() / TAU)
+        };
+        let angle: Vec<f64> = (0..n).map(|k| k as f64 * TAU / n as f64).collect();
+        let l = angle.iter().map(|&a| f(a)).collect();
+        LiftTable::new("cycloidal", angle, l)
+    }
+
     /// A table from cam angles (rad) and lifts (m).
     pub fn new(name: &str, angle: Vec<f64>, lift: Vec<f64>) -> Result<Self, LobeError> {
         for (a, l) in angle.iter().zip(&lift) {
@@ -136,21 +156,8 @@ pub(crate) mod tests {
     use super::*;
     use crate::geometry::{Outline, SupportMap};
 
-    /// Cycloidal rise and fall of `lift` over `beta` each, dwell otherwise.
     pub(crate) fn cycloidal(lift: f64, beta: f64, n: usize) -> LiftTable {
-        let f = |psi: f64| {
-            let u = if psi < beta {
-                psi / beta
-            } else if psi < 2.0 * beta {
-                2.0 - psi / beta
-            } else {
-                0.0
-            };
-            lift * (u - (TAU * u).sin() / TAU)
-        };
-        let angle: Vec<f64> = (0..n).map(|k| k as f64 * TAU / n as f64).collect();
-        let l = angle.iter().map(|&a| f(a)).collect();
-        LiftTable::new("cycloidal", angle, l).unwrap()
+        LiftTable::cycloidal(lift, beta, n).unwrap()
     }
 
     #[test]
