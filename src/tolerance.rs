@@ -9,8 +9,12 @@
 //! (normal, σ = [`FRICTION_SD`] of its value, at least 0), and for a sprag profile in
 //! the facet form each facet's distance (normal, σ = [`FACET_DISTANCE_SD_MM`]) and
 //! normal angle (σ = [`FACET_ANGLE_SD_DEG`]) through the scene's
-//! `sprag_profile.facets.<j>.…` keys. **Not varied** (a simplification, stated): a form
-//! error of an outline given as vertices (there is no form-error parameter yet).
+//! `sprag_profile.facets.<j>.…` keys; for any JSON profile (vertices or facets) its
+//! form error (the profile's `form_error` harmonics, `crate::scene::profile`): the
+//! cosine and sine coefficient of each harmonic the profile states (normal about its
+//! value), or, when it states none, of an ovality (2 lobes) and a tri-lobing (3 lobes)
+//! about zero, each with σ = [`FORM_ERROR_SD_MM`]. **Not varied** (a simplification,
+//! stated): the form of a CSV outline (a CSV has no keys to vary).
 //!
 //! **Figures**: percentiles p1, p50, p99 (linear between order statistics) of each
 //! switch's response (over the samples where it arrived) and of the smallest lock
@@ -24,6 +28,96 @@ use crate::error::Result;
 use crate::run::run_summary;
 use crate::scene::load_scene;
 use crate::sweep::{Dist, SweepSpec};
+
+/// Standard deviation of each form-error coefficient (mm): ground cam profiles are held
+/// to a form tolerance of about ±5 µm, and with 2 µm per coefficient a harmonic's
+/// amplitude `√(a² + b²)` (Rayleigh) exceeds 6 µm in 1 % of the samples.
+pub const FORM_ERROR_SD_MM: f64 = 0.002;
+/// The harmonics (lobes) varied when the profile states no form error of its own.
+pub const FORM_ERROR_LOBES: [u32; 2] = [2, 3];
+
+/// Spacing of the commands in the nominal run that sizes the every-switch schedule
+/// (s): the reference schedule's.
+pub const NOMINAL_SPACING_S: f64 = 1.2;
+/// Time of the first command of the every-switch schedule (s), as in the reference.
+pub const FIRST_COMMAND_S: f64 = 0.1;
+/// Each switch of the every-switch schedule gets this many times its nominal response.
+pub const WINDOW_FACTOR: f64 = 2.0;
+/// Shortest window of a switch in the every-switch schedule (s).
+pub const MIN_WINDOW_S: f64 = 0.3;
+/// The windows are rounded up to a multiple of this (s).
+pub const WINDOW_ROUNDING_S: f64 = 0.05;
+
+/// The order of modes that makes every kind of switch once from `initial`: from low,
+/// low → middle → high → middle → low → high → low (all six ordered pairs of the three
+/// locks).
+pub fn every_switch_modes(initial: &str) -> Option<[&'static str; 6]> {
+    match initial {
+        "low" => Some(["middle", "high", "middle", "low", "high", "low"]),
+        "middle" => Some(["high", "middle", "low", "high", "low", "middle"]),
+        "high" => Some(["middle", "low", "high", "low", "middle", "high"]),
+        _ => None,
+    }
+}
+
+/// A schedule that holds every kind of switch once and is as short as the mechanism
+/// allows, for studies that run a scene many times: the six switches of
+/// [`every_switch_modes`] from the scene's initial mode, first run once
+/// [`NOMINAL_SPACING_S`] apart at the scene's (and `sets`') values, then each given
+/// [`WINDOW_FACTOR`] × its nominal response (at least [`MIN_WINDOW_S`], rounded up to
+/// [`WINDOW_ROUNDING_S`]) before the next command. Returns the overrides
+/// (`control.schedule`, `sim.t_end_s`) that set it. A sample slower than twice the
+/// nominal response does not reach that lock before the next command: it counts as a
+/// failing switch, as a switch beyond the scene's own spacing would.
+pub fn every_switch_schedule(path: &std::path::Path, sets: &[String]) -> Result<Vec<String>> {
+    let base = load_scene(path, sets)?;
+    let initial = base.value["control"]["initial_mode"]
+        .as_str()
+        .unwrap_or("low")
+        .to_string();
+    let modes = every_switch_modes(&initial).ok_or_else(|| {
+        crate::Error::Param(format!(
+            "the every-switch schedule needs an initial mode low, middle or high, not {initial:?}"
+        ))
+    })?;
+    let schedule = |times: &[f64]| -> Vec<String> {
+        let list: Vec<serde_json::Value> = modes
+            .iter()
+            .zip(times)
+            .map(|(m, t)| serde_json::json!({"t_s": t, "mode": m}))
+            .collect();
+        vec![
+            format!("control.schedule={}", serde_json::Value::Array(list)),
+            format!("sim.t_end_s={}", times[6]),
+        ]
+    };
+    let round = |t: f64| (t * 1e6).round() / 1e6;
+    let nominal: Vec<f64> = (0..=6)
+        .map(|k| round(FIRST_COMMAND_S + NOMINAL_SPACING_S * k as f64))
+        .collect();
+    let mut all = sets.to_vec();
+    all.extend(schedule(&nominal));
+    let summary = run_summary(path, &all)?;
+    let mut times = vec![FIRST_COMMAND_S];
+    for (k, w) in summary.switches.iter().enumerate().take(6) {
+        let r = w.response_s.filter(|_| w.reached).ok_or_else(|| {
+            crate::Error::Param(format!(
+                "the every-switch schedule: the nominal run does not reach {} → {} within {NOMINAL_SPACING_S} s; run the study on the scene's own schedule",
+                w.from, w.to
+            ))
+        })?;
+        let window = ((WINDOW_FACTOR * r).max(MIN_WINDOW_S) / WINDOW_ROUNDING_S - 1e-9).ceil()
+            * WINDOW_ROUNDING_S;
+        times.push(round(times[k] + window));
+    }
+    if times.len() != 7 {
+        return Err(crate::Error::Param(format!(
+            "the every-switch schedule: the nominal run made {} switches of 6",
+            times.len() - 1
+        )));
+    }
+    Ok(schedule(&times))
+}
 
 /// Relative standard deviation of the clearances.
 pub const CLEARANCE_SD: f64 = 0.05;
@@ -98,6 +192,8 @@ pub struct ToleranceReport {
     pub samples: usize,
     /// The seed.
     pub seed: u64,
+    /// The overrides every sample ran with (a study schedule's among them).
+    pub sets: Vec<String>,
     /// The varied parameters (scene keys) with their distributions (text).
     pub parameters: Vec<(String, String)>,
     /// Percentiles of each figure.
@@ -238,6 +334,48 @@ pub fn tolerance(
             }
         }
     }
+    // The profile's form error (any JSON profile): its own harmonics, or an ovality and
+    // a tri-lobing about zero, added to every run's overrides.
+    let mut sets = sets.to_vec();
+    if base
+        .inputs
+        .get(1)
+        .is_some_and(|f| f.extension().is_some_and(|e| e == "json"))
+    {
+        let own: Vec<(u32, f64, f64)> = base
+            .profile
+            .form_error
+            .iter()
+            .map(|h| (h.lobes, h.cos * 1e3, h.sin * 1e3))
+            .collect();
+        let harmonics = if own.is_empty() {
+            let zero: Vec<(u32, f64, f64)> =
+                FORM_ERROR_LOBES.iter().map(|&n| (n, 0.0, 0.0)).collect();
+            let list: Vec<serde_json::Value> = zero
+                .iter()
+                .map(|(n, _, _)| serde_json::json!({"lobes": n, "cos_mm": 0.0, "sin_mm": 0.0}))
+                .collect();
+            sets.push(format!(
+                "sprag_profile.form_error={}",
+                serde_json::Value::Array(list)
+            ));
+            zero
+        } else {
+            own
+        };
+        for (k, (_, a, b)) in harmonics.iter().enumerate() {
+            for (key, mean) in [("cos_mm", a), ("sin_mm", b)] {
+                dists.push((
+                    format!("sprag_profile.form_error.{k}.{key}"),
+                    Dist::Normal {
+                        mean: *mean,
+                        sd: FORM_ERROR_SD_MM,
+                    },
+                ));
+            }
+        }
+    }
+    let sets = &sets[..];
     let parameters: Vec<(String, String)> = dists
         .iter()
         .map(|(k, d)| {
@@ -390,6 +528,7 @@ pub fn tolerance(
     }
     Ok(ToleranceReport {
         samples,
+        sets: sets.to_vec(),
         seed,
         parameters,
         percentiles,

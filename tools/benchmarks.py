@@ -198,7 +198,9 @@ def work_precision(vvl, tmp, quick):
 
     columns = jacobian_columns(lib)
     ref_csv = os.path.join(tmp, "ref.csv")
-    ref = radau(1e-9 if not quick else 1e-7, ref_csv)
+    ref_rtol = 1e-9 if not quick else 1e-7
+    ref = radau(ref_rtol, ref_csv)
+    ref["rtol"] = ref_rtol
     ref_swing = read_swing(ref_csv)
     rows = []
     # Radau at rtol 1e-3 does not finish in minutes here (its Newton fails and it
@@ -326,10 +328,17 @@ def studies(vvl, tmp, quick):
         if os.path.exists(out):
             os.remove(out)
         walls[threads] = best_wall(sweep + ["--threads", str(threads), "--out", out], 1 if quick else 2)[0]
-    samples = 10 if quick else 100
-    tol = [vvl, "tolerance", SCENE, "--samples", str(samples), "--out", os.path.join(tmp, "tol.json"), "--quiet"]
-    t_tol = timed(tol)[0]
-    return {"sweep_runs": 8, "sweep_wall": walls, "tolerance_samples": samples, "tolerance_wall": t_tol}
+    tolerance = {}
+    for schedule, samples in [("scene", 4 if quick else 20), ("every-switch", 6 if quick else 60)]:
+        out = os.path.join(tmp, f"tol-{schedule}.json")
+        cmd = [vvl, "tolerance", SCENE, "--samples", str(samples), "--schedule", schedule, "--out", out]
+        wall, _, err = timed(cmd)
+        report = json.load(open(out))
+        failing = next((f["fraction"] for f in report["failures"] if f["name"] == "verdict"), None)
+        plan = re.search(r"the every-switch schedule: (.*)", err)
+        tolerance[schedule] = {"samples": samples, "wall": wall, "failing": failing,
+                               "plan": plan.group(1).strip() if plan else None}
+    return {"sweep_runs": 8, "sweep_wall": walls, "tolerance": tolerance}
 
 
 def fmt(x, d=3):
@@ -401,7 +410,7 @@ def main():
 
     L.append("## Work-precision of the hydraulics (table scene, 1 s)\n")
     ref = wp["reference"]
-    L.append(f"Error: the largest swing-angle difference on the output grid from scipy Radau at rtol 1e-9 "
+    L.append(f"Error: the largest swing-angle difference on the output grid from scipy Radau at rtol {ref['rtol']:g} "
              f"({ref['wall_s']:.1f} s wall, {ref['nfev']} right-hand sides). scipy integrates the same "
              "right-hand side through libvvl.so (src/ffi.rs), restarted at every mode command. Every wall "
              "time is of the solve alone (best of 3 for vvl and diffsol; a vvl process adds about 0.25 s of "
@@ -417,16 +426,25 @@ def main():
         else:
             L.append(f"| {r['solver']} | {r['rtol']:g} | {r['wall_s']:.3f} | {r['rhs']} | {r['error_deg']:.2e} |")
     L.append("")
-    radau_pts = [(r["error_deg"], r["wall_s"]) for r in wp["rows"] if r["solver"] == "scipy Radau" and "wall_s" in r]
-    L.append("At equal error (scipy's wall time interpolated log-log at vvl's error):\n")
-    L.append("| vvl method, rtol | error (deg) | vvl wall (s) | scipy Radau wall (s) | ratio |")
-    L.append("|---|---|---|---|---|")
+    def points(pred):
+        return [(r["error_deg"], r["wall_s"]) for r in wp["rows"] if pred(r["solver"]) and "wall_s" in r]
+
+    radau_pts = points(lambda s: s == "scipy Radau")
+    diffsol_methods = sorted({r["solver"] for r in wp["rows"] if r["solver"].startswith("diffsol")})
+    L.append("At equal error (a peer's wall time interpolated log-log at vvl's error; for diffsol the "
+             "fastest of its methods there; `-`: vvl's error is outside the peer's measured range):\n")
+    L.append("| vvl method, rtol | error (deg) | vvl wall (s) | scipy Radau wall (s) | Radau / vvl | best diffsol wall (s) | diffsol / vvl |")
+    L.append("|---|---|---|---|---|---|---|")
     for r in wp["rows"]:
         if r["solver"].startswith("vvl") and "wall_s" in r:
             t = interp_wall(radau_pts, r["error_deg"])
-            ratio = "-" if t is None else f"{t / r['wall_s']:.0f}x"
+            ds = [interp_wall(points(lambda s, m=m: s == m), r["error_deg"]) for m in diffsol_methods]
+            ds = [d for d in ds if d is not None]
+            d = min(ds) if ds else None
+            ratio = "-" if t is None else f"{t / r['wall_s']:.1f}x"
+            dratio = "-" if d is None else f"{d / r['wall_s']:.2f}x"
             L.append(f"| {r['solver']}, {r['rtol']:g} | {r['error_deg']:.2e} | {r['wall_s']:.3f} | {fmt(t, 2)} | "
-                     f"{ratio} |")
+                     f"{ratio} | {fmt(d, 3)} | {dratio} |")
     L.append("")
 
     L.append("## Cam-tappet rig: vvl (rapier) and MuJoCo\n")
@@ -467,11 +485,15 @@ def main():
              f"hydraulics.supply_pressure_mpa_g=0.15..0.3:8` ({st['sweep_runs']} runs, contact load): "
              f"{w1:.2f} s on 1 thread, {w2:.2f} s on 2: {st['sweep_runs'] / w1:.2f} and "
              f"{st['sweep_runs'] / w2:.2f} runs per second, {w1 / w2:.2f}x (goal >= 1.8x).\n")
-    per = st["tolerance_wall"] / st["tolerance_samples"]
-    L.append(f"`vvl tolerance scenes/reference.json --samples {st['tolerance_samples']}` (2 threads, the "
-             f"study's schedule): {st['tolerance_wall']:.1f} s, {per:.2f} s per sample: 1 000 samples take "
-             f"about {1000 * per / 60:.1f} min (samples are independent, so the time is linear in their "
-             "number; goal <= 5 min).\n")
+    for schedule, t in st["tolerance"].items():
+        per = t["wall"] / t["samples"]
+        L.append(f"`vvl tolerance scenes/reference.json --samples {t['samples']} --schedule {schedule}` "
+                 f"(2 threads, contact load, start-up and the nominal run included): {t['wall']:.1f} s, "
+                 f"{per:.2f} s per sample, {100 * (t['failing'] or 0):.0f} % of samples failing: 1 000 "
+                 f"samples take about {1000 * per / 60:.1f} min (the samples are independent, so the time "
+                 "is linear in their number; goal <= 5 min).\n")
+        if t["plan"]:
+            L.append(f"The every-switch schedule it ran: `{t['plan']}`\n")
     write(a.out, "\n".join(L))
     print(f"benchmarks: wrote {a.out} and {png}", file=sys.stderr)
 

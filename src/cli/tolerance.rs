@@ -8,7 +8,7 @@ use vvl::record::histogram::{Histogram, draw};
 use vvl::record::write_atomic;
 use vvl::scene::load_scene;
 use vvl::study::default_threads;
-use vvl::tolerance::{ToleranceReport, tolerance};
+use vvl::tolerance::{ToleranceReport, every_switch_schedule, tolerance};
 
 use super::EXIT_OK;
 use super::progress::StudyBar;
@@ -43,6 +43,20 @@ pub struct ToleranceArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// The schedule each sample runs: `scene` (the scene's own) or `every-switch` (each
+    /// kind of switch once, each given twice its nominal response: a shorter run for
+    /// large studies; docs/commands.md).
+    #[arg(long, value_enum, default_value_t = Schedule::Scene)]
+    schedule: Schedule,
+}
+
+/// The schedule a tolerance study runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Schedule {
+    /// The scene's own schedule.
+    Scene,
+    /// `vvl::tolerance::every_switch_schedule`.
+    EverySwitch,
 }
 
 fn num(x: Option<f64>) -> String {
@@ -52,9 +66,17 @@ fn num(x: Option<f64>) -> String {
 /// The report as a Markdown page.
 fn markdown(r: &ToleranceReport, scene: &str) -> String {
     let mut s = format!(
-        "# Tolerance study of `{scene}`\n\n{} samples, seed {}.\n\n| parameter | distribution |\n|---|---|\n",
+        "# Tolerance study of `{scene}`\n\n{} samples, seed {}.\n\n",
         r.samples, r.seed
     );
+    if !r.sets.is_empty() {
+        s += "Every sample's overrides:\n\n";
+        for set in &r.sets {
+            s += &format!("- `{set}`\n");
+        }
+        s += "\n";
+    }
+    s += "| parameter | distribution |\n|---|---|\n";
     for (k, d) in &r.parameters {
         s += &format!("| `{k}` | {d} |\n");
     }
@@ -107,8 +129,16 @@ pub fn run(a: ToleranceArgs) -> anyhow::Result<u8> {
         false,
     )?;
     let threads = a.threads.unwrap_or_else(default_threads);
+    let mut sets = a.sets.clone();
+    if a.schedule == Schedule::EverySwitch {
+        let extra = every_switch_schedule(&a.scene, &a.sets)?;
+        if !a.quiet {
+            eprintln!("tolerance: the every-switch schedule: {}", extra.join(" "));
+        }
+        sets.extend(extra);
+    }
     let bar = StudyBar::new("tolerance", a.quiet);
-    let report = tolerance(&a.scene, &a.sets, a.samples, a.seed, threads, &|k, n| {
+    let report = tolerance(&a.scene, &sets, a.samples, a.seed, threads, &|k, n| {
         bar.set(k, n)
     })?;
     bar.finish();

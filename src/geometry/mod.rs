@@ -18,6 +18,6 @@ pub use check::{
     check, sample_angles,
 };
 pub use facets::{DEFAULT_FLANK_SEGMENTS, Facet, FacetError, expand};
-pub use outline::{DUPLICATE_TOL_M, FLUSH_TOL_M, Outline, OutlineError, cross};
+pub use outline::{DUPLICATE_TOL_M, FLUSH_TOL_M, Outline, OutlineError, convex_hull, cross};
 pub use selflock::{Analysis, Bound, Lock, Piece, analyse, walk};
 pub use support::{Contact, Support, SupportMap, tangent, unit};

@@ -260,6 +260,41 @@ pub fn cross(a: Vec2, b: Vec2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
+/// The convex hull of `points`, counter-clockwise from the lowest-leftmost point
+/// (Andrew's monotone chain: sort by x then y, build the lower and upper chains,
+/// dropping every point where a chain would not turn left — collinear points too).
+/// What a flat face in contact with the points touches: it bridges every hollow.
+pub fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
+    let mut p: Vec<Vec2> = points.to_vec();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2 {
+                let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+                if cross(b - a, q - b) > 0.0 {
+                    break;
+                }
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        // The chain's last point is the next chain's first.
+        hull.pop();
+    }
+    hull
+}
+
 fn signed_area(points: impl Iterator<Item = Vec2> + Clone) -> f64 {
     let first = points.clone().next();
     let mut prev: Option<Vec2> = None;
@@ -392,6 +427,33 @@ fn segment_intersection(p1: Vec2, p2: Vec2, q1: Vec2, q2: Vec2) -> Vec2 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_convex_hull_drops_hollows_and_collinear_points_and_turns_left() {
+        let pts = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(2.0, 0.0), // collinear on the bottom edge
+            Vec2::new(2.0, 2.0),
+            Vec2::new(1.0, 1.5), // a hollow in the top edge
+            Vec2::new(0.0, 2.0),
+            Vec2::new(1.0, 1.0), // inside
+        ];
+        let h = convex_hull(&pts);
+        assert_eq!(
+            h,
+            vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(2.0, 0.0),
+                Vec2::new(2.0, 2.0),
+                Vec2::new(0.0, 2.0)
+            ]
+        );
+        for k in 0..h.len() {
+            let (a, b, c) = (h[k], h[(k + 1) % h.len()], h[(k + 2) % h.len()]);
+            assert!(cross(b - a, c - b) > 0.0);
+        }
+    }
+
     use super::*;
 
     fn mm(points: &[(f64, f64)]) -> Vec<Vec2> {

@@ -15,9 +15,12 @@
 //! ```
 //!
 //! Each implicit stage is a Newton solve with `M` (J from [`OdeSystem::jacobian`],
-//! nalgebra LU). J and the LU are kept between steps (a [`Workspace`]) while Newton
-//! converges in at most 3 iterations per stage; the LU is redone when h changes, J when
-//! Newton slows down or fails. The error, filtered through `M⁻¹` so that stiff
+//! [`super::DenseLu`]), stopped when the estimated remaining error `η·‖ΔZ‖`,
+//! `η = θ/(1 − θ)` from the contraction `θ` of successive corrections, is below the
+//! method's tolerance (a diverging iteration, `θ ≥ 1`, fails the step). J and the LU
+//! are kept between steps (a [`Workspace`]) while Newton converges in at most 3
+//! iterations per stage; the LU is redone when h changes, J when Newton slows down or
+//! fails. The error, filtered through `M⁻¹` so that stiff
 //! components do not inflate it (Hairer & Wanner, *Solving ODEs II*, §IV.8), is measured
 //! in the weighted RMS norm with `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with
 //! `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below
@@ -129,6 +132,8 @@ struct Tableau {
     explicit_first: bool,
     /// Order of the embedded method q̂.
     embedded_order: i32,
+    /// Newton's convergence tolerance (see [`SDIRK2_NEWTON_TOLERANCE`]).
+    newton_tolerance: f64,
 }
 
 const G2: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
@@ -140,6 +145,7 @@ static SDIRK2: Tableau = Tableau {
     gamma: G2,
     explicit_first: false,
     embedded_order: 1,
+    newton_tolerance: SDIRK2_NEWTON_TOLERANCE,
 };
 
 const G3: f64 = 1767732205903.0 / 4055673282236.0;
@@ -175,6 +181,7 @@ static ESDIRK3: Tableau = Tableau {
     gamma: G3,
     explicit_first: true,
     embedded_order: 2,
+    newton_tolerance: ESDIRK3_NEWTON_TOLERANCE,
 };
 
 /// Tolerances and limits (defaults in each field's doc).
@@ -261,6 +268,7 @@ impl Workspace {
             raw: DVector::zeros(n),
             err: DVector::zeros(n),
             tol: vec![0.0; n],
+            eta: 1.0,
             generation: 0,
         }
     }
@@ -283,12 +291,22 @@ impl Workspace {
 /// Newton iterations per stage beyond which the Jacobian is refreshed for the next step.
 const SLOW_NEWTON: u64 = 3;
 
-/// Newton converges when the weighted RMS norm of its last correction is below this
-/// (a fraction of the error tolerance, so the iteration error stays well below the
-/// truncation error; Hairer & Wanner's κ·tol with κ in 0.01–0.1). Measured on the
-/// reference (1 s, contact load): 3e-2 takes 23 % fewer Newton iterations and a quarter
-/// of the Jacobians of 1e-3, with the same switch response to the millisecond.
-const NEWTON_TOLERANCE: f64 = 3e-2;
+/// Newton converges when its estimated remaining error `η·‖ΔZ‖` (weighted RMS) is below
+/// the method's tolerance (a fraction of the error tolerance, Hairer & Wanner's κ·tol
+/// with κ in 0.01–0.1), see [`Tableau::newton_tolerance`]. SDIRK2: 1e-2 — measured on the
+/// reference schedule with the table load, 9 % fewer right-hand sides than 1e-3 and the
+/// swing within 0.0008° of the run at rtol 1e-5 (1e-3: 0.0016°); 3e-2 saved 19 % but
+/// moved the swing by 0.93° at one moment (the convergence test allows 0.53°). ESDIRK3 keeps 1e-3: its explicit
+/// first stage evaluates `f` at the last stage's Newton iterate, where a loose iterate's
+/// residual comes back multiplied by the circuit's stiffness (at 3e-2 the table scene at
+/// rtol 1e-3 rejected 182 000 steps in one simulated second, at 1e-3: 1 330).
+const SDIRK2_NEWTON_TOLERANCE: f64 = 1e-2;
+/// ESDIRK3's (see [`SDIRK2_NEWTON_TOLERANCE`]).
+const ESDIRK3_NEWTON_TOLERANCE: f64 = 1e-3;
+
+/// Smallest `η` carried to the next stage's first iteration, so that one lucky
+/// contraction does not let every later first iteration pass untested.
+const ETA_MIN: f64 = 0.05;
 
 /// Safety factor of the step-size controller `h ← h·SAFETY·err^{−1/(q̂+1)}`.
 const SAFETY: f64 = 0.9;
@@ -327,6 +345,9 @@ pub struct Workspace {
     raw: DVector<f64>,
     err: DVector<f64>,
     tol: Vec<f64>,
+    /// Newton's last estimated `η = θ/(1 − θ)` (contraction θ), for the first
+    /// iteration's convergence test of the next stage.
+    eta: f64,
     generation: u64,
 }
 
@@ -391,6 +412,7 @@ impl Dirk {
             raw,
             err,
             tol,
+            eta: eta_last,
             ..
         } = w;
         let scale = |v: &DVector<f64>, i: usize| tol[i] + self.rtol * v[i].abs();
@@ -412,6 +434,7 @@ impl Dirk {
                 z.axpy(hg, &ks[i - 1], 1.0);
             }
             let mut converged = false;
+            let mut previous: Option<f64> = None;
             for _ in 0..self.max_newton {
                 sys.rhs(ts, z, f);
                 stats.rhs_evals += 1;
@@ -428,10 +451,28 @@ impl Dirk {
                 if !norm.is_finite() {
                     break;
                 }
-                if norm.sqrt() < NEWTON_TOLERANCE {
+                // Hairer & Wanner's test: with the contraction θ = ‖ΔZ_k‖/‖ΔZ_{k−1}‖,
+                // the error left after this iteration is about η·‖ΔZ_k‖, η = θ/(1 − θ);
+                // before a second iteration η is the last stage's (kept in `w.eta`).
+                let d = norm.sqrt();
+                let eta = match previous {
+                    Some(p) if p > 0.0 => {
+                        let theta = d / p;
+                        if theta >= 1.0 {
+                            break; // diverging: a smaller step or a fresh Jacobian
+                        }
+                        theta / (1.0 - theta)
+                    }
+                    _ => *eta_last,
+                };
+                if eta * d < tab.newton_tolerance {
                     converged = true;
+                    if previous.is_some() {
+                        *eta_last = eta.max(ETA_MIN);
+                    }
                     break;
                 }
+                previous = Some(d);
             }
             if !converged {
                 ok = false;

@@ -11,6 +11,20 @@
 //! A JSON profile may carry the geometry it is drawn for, `"geometry": {"shift_deg",
 //! "swing_deg": [lo, hi], "middle_deg", "dead_band_deg"?}`, which `vvl check` uses
 //! unless a flag or `--scene` says otherwise.
+//!
+//! **Form error.** Either JSON form may carry `"form_error": [{"lobes", "cos_mm",
+//! "sin_mm"}, …]`: harmonics of out-of-roundness, as a ground cam's form is measured
+//! (2 lobes: ovality; 3: the tri-lobing of centreless grinding). Every vertex of the
+//! outline (given, or generated from the facets) moves along its radius from the
+//! actuator axis by
+//!
+//! `δr(θ) = Σ_k a_k·cos(n_k·θ) + b_k·sin(n_k·θ)`,
+//!
+//! θ the vertex's polar angle in the profile frame. Where that bends a flat facet
+//! inwards, the flat retainer face bridges the hollow, so the outline is the convex
+//! hull of the moved vertices (validated again). A profile's facets stay nominal (they name the
+//! design); the outline every check and run uses carries the error. The coefficients
+//! are scene keys (`sprag_profile.form_error.0.cos_mm`), which `vvl tolerance` varies.
 
 use std::path::Path;
 
@@ -18,11 +32,55 @@ use serde::Deserialize;
 
 use crate::error::{Error, Result};
 use crate::geometry::{
-    DEFAULT_FLANK_SEGMENTS, Facet, FacetError, Outline, OutlineError, Vec2, expand,
+    DEFAULT_FLANK_SEGMENTS, Facet, FacetError, Outline, OutlineError, Vec2, convex_hull, expand,
 };
 
 /// Most vertices a profile may have (a guard against runaway files).
 pub const MAX_VERTICES: usize = 1_000_000;
+
+/// Largest form-error coefficient accepted (mm): a ground cam's form is held to
+/// micrometres, so a coefficient of a tenth of a millimetre is a unit slip (µm written
+/// as mm), refused with its key.
+pub const MAX_FORM_ERROR_MM: f64 = 0.1;
+
+/// Most lobes of a form-error harmonic.
+pub const MAX_FORM_ERROR_LOBES: u32 = 64;
+
+/// One harmonic of a profile's form error (module docs): `δr = a·cos(nθ) + b·sin(nθ)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FormHarmonic {
+    /// Lobes `n` (1: an eccentricity, 2: ovality, 3: tri-lobing, …).
+    pub lobes: u32,
+    /// Cosine coefficient `a` (m).
+    pub cos: f64,
+    /// Sine coefficient `b` (m).
+    pub sin: f64,
+}
+
+/// The radial form error `Σ a·cos(nθ) + b·sin(nθ)` (m) at polar angle `theta` (rad).
+pub fn form_error_at(harmonics: &[FormHarmonic], theta: f64) -> f64 {
+    harmonics
+        .iter()
+        .map(|h| {
+            let (s, c) = (f64::from(h.lobes) * theta).sin_cos();
+            h.cos * c + h.sin * s
+        })
+        .sum()
+}
+
+/// `points` (m, about the actuator axis) each moved along its radius by the form error.
+pub fn with_form_error(points: &[Vec2], harmonics: &[FormHarmonic]) -> Vec<Vec2> {
+    points
+        .iter()
+        .map(|p| {
+            let r = p.norm();
+            if r == 0.0 {
+                return *p;
+            }
+            *p * (1.0 + form_error_at(harmonics, p.y.atan2(p.x)) / r)
+        })
+        .collect()
+}
 
 /// How the profile was given.
 #[derive(Debug, Clone, PartialEq)]
@@ -46,6 +104,8 @@ pub struct Profile {
     pub form: ProfileForm,
     /// The geometry the profile is drawn for, if the file states it.
     pub geometry: Option<ProfileGeometry>,
+    /// The form error carried by [`Profile::outline`] (module docs); empty: none.
+    pub form_error: Vec<FormHarmonic>,
 }
 
 /// The geometry a profile is drawn for (rad).
@@ -130,6 +190,83 @@ struct RawProfile {
     flank_segments: Option<usize>,
     #[serde(default)]
     geometry: Option<RawProfileGeometry>,
+    #[serde(default)]
+    form_error: Vec<RawHarmonic>,
+}
+
+#[derive(Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+struct RawHarmonic {
+    lobes: u32,
+    cos_mm: f64,
+    sin_mm: f64,
+}
+
+fn form_error(file: &Path, raw: &[RawHarmonic]) -> Result<Vec<FormHarmonic>> {
+    raw.iter()
+        .enumerate()
+        .map(|(i, h)| {
+            if h.lobes == 0 || h.lobes > MAX_FORM_ERROR_LOBES {
+                return Err(Error::input(
+                    file,
+                    format!("form_error[{i}].lobes"),
+                    format!("{}; must be 1 to {MAX_FORM_ERROR_LOBES}", h.lobes),
+                ));
+            }
+            for (key, v) in [("cos_mm", h.cos_mm), ("sin_mm", h.sin_mm)] {
+                if !v.is_finite() || v.abs() > MAX_FORM_ERROR_MM {
+                    return Err(Error::input(
+                        file,
+                        format!("form_error[{i}].{key}"),
+                        format!(
+                            "{} mm; a form error is micrometres: at most {MAX_FORM_ERROR_MM} mm either way (was it given in µm?)",
+                            super::json::short_number(v)
+                        ),
+                    ));
+                }
+            }
+            Ok(FormHarmonic {
+                lobes: h.lobes,
+                cos: h.cos_mm * 1e-3,
+                sin: h.sin_mm * 1e-3,
+            })
+        })
+        .collect()
+}
+
+/// The outline of `points` with the profile's form error, validated: the nominal
+/// outline first (its errors name its points, or the facets for a generated one), then
+/// the moved one (its errors name `form_error`).
+fn outline_with_form_error(
+    file: &Path,
+    points: Vec<Vec2>,
+    harmonics: &[FormHarmonic],
+    nominal_key: &str,
+) -> Result<Outline> {
+    let nominal = Outline::new(&points, true).map_err(|e| {
+        if nominal_key == "facets" {
+            Error::input(
+                file,
+                "facets",
+                format!("the outline generated from the facets is invalid: {e}"),
+            )
+        } else {
+            outline_error(file, e, |i| format!("outline_mm[{i}]"))
+        }
+    })?;
+    if harmonics.is_empty() {
+        return Ok(nominal);
+    }
+    // A hollow the form error makes (on a flat facet, any harmonic bends the facet one
+    // way or the other) is bridged by the flat retainer face: the outline is the
+    // moved vertices' convex hull.
+    Outline::new(&convex_hull(&with_form_error(&points, harmonics)), true).map_err(|e| {
+        Error::input(
+            file,
+            "form_error",
+            format!("the outline with its form error is invalid: {e}"),
+        )
+    })
 }
 
 #[derive(Deserialize, schemars::JsonSchema)]
@@ -181,6 +318,7 @@ pub fn parse_profile(path: &Path, text: &str) -> Result<Profile> {
             outline,
             form: ProfileForm::Outline,
             geometry: None,
+            form_error: Vec::new(),
         });
     }
     parse_profile_json(path, text)
@@ -196,6 +334,7 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
         Some(g) => Some(profile_geometry(file, g)?),
         None => None,
     };
+    let harmonics = form_error(file, &raw.form_error)?;
     match (raw.outline_mm, raw.facets) {
         (Some(_), Some(_)) => Err(Error::input(
             file,
@@ -244,14 +383,14 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
                 .iter()
                 .map(|p| Vec2::new(p[0] * 1e-3, p[1] * 1e-3))
                 .collect();
-            let outline = Outline::new(&pts, true)
-                .map_err(|e| outline_error(file, e, |i| format!("outline_mm[{i}]")))?;
+            let outline = outline_with_form_error(file, pts, &harmonics, "outline_mm")?;
             Ok(Profile {
                 name: raw.name,
                 description: raw.description,
                 outline,
                 form: ProfileForm::Outline,
                 geometry,
+                form_error: harmonics,
             })
         }
         (None, Some(facets)) => {
@@ -287,19 +426,14 @@ pub fn parse_profile_json(file: &Path, text: &str) -> Result<Profile> {
                 });
             }
             let pts = expand(&fs, segments).map_err(|e| facet_error(file, e))?;
-            let outline = Outline::new(&pts, true).map_err(|e| {
-                Error::input(
-                    file,
-                    "facets",
-                    format!("the outline generated from the facets is invalid: {e}"),
-                )
-            })?;
+            let outline = outline_with_form_error(file, pts, &harmonics, "facets")?;
             Ok(Profile {
                 name: raw.name,
                 description: raw.description,
                 outline,
                 form: ProfileForm::Facets(fs),
                 geometry,
+                form_error: harmonics,
             })
         }
     }
@@ -417,4 +551,102 @@ pub fn parse_two_columns(
         rows.push((xy, line_no));
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A regular 72-gon of radius 10 mm about the axis, with `extra` JSON keys.
+    fn polygon(extra: &str) -> String {
+        let pts: Vec<String> = (0..72)
+            .map(|k| {
+                let a = (k as f64 * 5.0).to_radians();
+                format!("[{}, {}]", 10.0 * a.cos(), 10.0 * a.sin())
+            })
+            .collect();
+        format!(
+            r#"{{"name": "round", "outline_mm": [{}]{extra}}}"#,
+            pts.join(", ")
+        )
+    }
+
+    fn parse(text: &str) -> Result<Profile> {
+        parse_profile_json(Path::new("p.json"), text)
+    }
+
+    #[test]
+    fn the_form_error_moves_each_vertex_along_its_radius_by_the_harmonics() {
+        let p = parse(&polygon(
+            r#", "form_error": [{"lobes": 3, "cos_mm": 0.005, "sin_mm": -0.002}, {"lobes": 2, "cos_mm": 0.001, "sin_mm": 0.0}]"#,
+        ))
+        .unwrap();
+        assert_eq!(p.form_error.len(), 2);
+        for v in p.outline.vertices() {
+            let th = v.y.atan2(v.x);
+            let want = 5e-6 * (3.0 * th).cos() - 2e-6 * (3.0 * th).sin() + 1e-6 * (2.0 * th).cos();
+            assert!(
+                (v.norm() - 10e-3 - want).abs() < 1e-12,
+                "at {:.1}°: {} vs {}",
+                th.to_degrees(),
+                v.norm() - 10e-3,
+                want
+            );
+        }
+        // 36 lobes of 0.09 mm on 5° vertices: every other vertex falls into a hollow,
+        // which the flat retainer bridges: the outline is the 36 outer vertices.
+        let bridged = parse(&polygon(
+            r#", "form_error": [{"lobes": 36, "cos_mm": 0.09, "sin_mm": 0.0}]"#,
+        ))
+        .unwrap();
+        assert_eq!(bridged.outline.vertices().len(), 36);
+        assert!(
+            bridged
+                .outline
+                .vertices()
+                .iter()
+                .all(|v| (v.norm() - 10.09e-3).abs() < 1e-12)
+        );
+        // Without one the outline is the nominal.
+        let nominal = parse(&polygon("")).unwrap();
+        assert!(nominal.form_error.is_empty());
+        assert!(
+            nominal
+                .outline
+                .vertices()
+                .iter()
+                .all(|v| (v.norm() - 10e-3).abs() < 1e-12)
+        );
+    }
+
+    #[test]
+    fn a_bad_form_error_is_refused_with_its_key() {
+        let cases = [
+            (
+                r#"{"lobes": 0, "cos_mm": 0.001, "sin_mm": 0}"#,
+                "form_error[0].lobes",
+            ),
+            // 5 µm written as mm.
+            (
+                r#"{"lobes": 3, "cos_mm": 5, "sin_mm": 0}"#,
+                "form_error[0].cos_mm",
+            ),
+            (
+                r#"{"lobes": 3, "cos_mm": 0, "sin_mm": -0.2}"#,
+                "form_error[0].sin_mm",
+            ),
+        ];
+        for (h, key) in cases {
+            let e = parse(&polygon(&format!(r#", "form_error": [{h}]"#)))
+                .expect_err(h)
+                .to_string();
+            assert!(e.contains(key), "{h}: {e}");
+        }
+        let e = parse(&polygon(
+            r#", "form_error": [{"lobes": 3, "cos": 0.001, "sin_mm": 0}]"#,
+        ))
+        .expect_err("unknown key")
+        .to_string();
+        assert!(e.contains("cos"), "{e}");
+    }
 }

@@ -39,6 +39,34 @@ fn a_tolerance_study_is_reproducible_and_reports_percentiles_failures_and_correl
     let one = study(dir.path(), "one", "1", "0.2");
     let two = study(dir.path(), "two", "2", "0.2");
     assert_eq!(one, two, "threads changed the study");
+    // The profile's form error is varied: an ovality and a tri-lobing about zero (the
+    // reference profile states none), through the scene's profile keys.
+    let keys: Vec<&str> = one["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[0].as_str().unwrap())
+        .collect();
+    for k in [
+        "sprag_profile.form_error.0.cos_mm",
+        "sprag_profile.form_error.0.sin_mm",
+        "sprag_profile.form_error.1.cos_mm",
+        "sprag_profile.form_error.1.sin_mm",
+    ] {
+        assert!(keys.contains(&k), "{k} not varied: {keys:?}");
+    }
+    assert!(
+        one["sets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|s| s.as_str())
+            .any(|s| s.starts_with("sprag_profile.form_error=[")
+                && s.contains("\"lobes\":2")
+                && s.contains("\"lobes\":3")),
+        "{}",
+        one["sets"]
+    );
     for p in one["percentiles"].as_array().unwrap() {
         if p["n"].as_u64().unwrap() > 0 {
             let (a, b, c) = (
@@ -91,4 +119,74 @@ fn a_tolerance_study_is_reproducible_and_reports_percentiles_failures_and_correl
         .filter(|c| c[0] == 59 && c[1] == 82 && c[2] == 139)
         .count();
     assert!(bars > 1000, "no histogram bars: {bars} pixels");
+}
+
+#[test]
+fn the_every_switch_schedule_holds_each_kind_of_switch_once_in_a_shorter_run() {
+    let dir = tempdir();
+    let out = dir.path().join("short.json");
+    let r = vvl([
+        "tolerance",
+        "scenes/reference.json",
+        "--quiet",
+        "--set",
+        "load.model=\"table\"",
+        "--schedule",
+        "every-switch",
+        "--samples",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    let sets: Vec<&str> = rep["sets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    let schedule = sets
+        .iter()
+        .find_map(|s| s.strip_prefix("control.schedule="))
+        .expect("the schedule is among the overrides");
+    let schedule: Vec<serde_json::Value> = serde_json::from_str(schedule).unwrap();
+    let modes: Vec<&str> = schedule
+        .iter()
+        .map(|c| c["mode"].as_str().unwrap())
+        .collect();
+    // From low: every ordered pair of the three locks once.
+    assert_eq!(modes, ["middle", "high", "middle", "low", "high", "low"]);
+    let t_end: f64 = sets
+        .iter()
+        .find_map(|s| s.strip_prefix("sim.t_end_s="))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let mut times: Vec<f64> = schedule
+        .iter()
+        .map(|c| c["t_s"].as_f64().unwrap())
+        .collect();
+    times.push(t_end);
+    for w in times.windows(2) {
+        assert!(w[1] - w[0] >= 0.3 - 1e-9, "{times:?}");
+    }
+    // Shorter than the same six switches at the reference's 1.2 s spacing.
+    assert!(t_end < 0.1 + 6.0 * 1.2 - 1.0, "{t_end}");
+    // Each switch is a figure of the study, and at the nominal supply all arrive.
+    let names: Vec<&str> = rep["percentiles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"sw6_high_low_response_s"), "{names:?}");
+    let verdict = rep["failures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["name"] == "verdict")
+        .unwrap();
+    assert_eq!(verdict["fraction"].as_f64(), Some(0.0), "{verdict}");
 }
