@@ -55,7 +55,7 @@ pub struct ToleranceArgs {
 pub enum Schedule {
     /// The scene's own schedule.
     Scene,
-    /// `vvl::tolerance::every_switch_schedule`.
+    /// Each kind of switch once, each given twice its response in a nominal run.
     EverySwitch,
 }
 
