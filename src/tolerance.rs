@@ -342,28 +342,25 @@ pub fn tolerance(
         .get(1)
         .is_some_and(|f| f.extension().is_some_and(|e| e == "json"))
     {
-        let own: Vec<(u32, f64, f64)> = base
-            .profile
-            .form_error
-            .iter()
-            .map(|h| (h.lobes, h.cos * 1e3, h.sin * 1e3))
-            .collect();
-        let harmonics = if own.is_empty() {
-            let zero: Vec<(u32, f64, f64)> =
-                FORM_ERROR_LOBES.iter().map(|&n| (n, 0.0, 0.0)).collect();
-            let list: Vec<serde_json::Value> = zero
+        // The mean (cos, sin) of each harmonic varied (mm).
+        let means: Vec<(f64, f64)> = if base.profile.form_error.is_empty() {
+            let list: Vec<serde_json::Value> = FORM_ERROR_LOBES
                 .iter()
-                .map(|(n, _, _)| serde_json::json!({"lobes": n, "cos_mm": 0.0, "sin_mm": 0.0}))
+                .map(|n| serde_json::json!({"lobes": n, "cos_mm": 0.0, "sin_mm": 0.0}))
                 .collect();
             sets.push(format!(
                 "sprag_profile.form_error={}",
                 serde_json::Value::Array(list)
             ));
-            zero
+            vec![(0.0, 0.0); FORM_ERROR_LOBES.len()]
         } else {
-            own
+            base.profile
+                .form_error
+                .iter()
+                .map(|h| (h.cos * 1e3, h.sin * 1e3))
+                .collect()
         };
-        for (k, (_, a, b)) in harmonics.iter().enumerate() {
+        for (k, (a, b)) in means.iter().enumerate() {
             for (key, mean) in [("cos_mm", a), ("sin_mm", b)] {
                 dists.push((
                     format!("sprag_profile.form_error.{k}.{key}"),
