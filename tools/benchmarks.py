@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Measures vvl and its peers on this machine and writes BENCHMARKS.md.
 
-    python3 tools/benchmarks.py [--out BENCHMARKS.md] [--quick]
+    python3 tools/benchmarks.py [--out BENCHMARKS.md] [--png docs/images/work-precision.png] [--quick]
 
 One command for every figure of docs/development.md#benchmarks, each ratio measured in
 this one run with both sides on this machine:
@@ -31,7 +31,6 @@ import math
 import os
 import platform
 import re
-import resource
 import subprocess
 import sys
 import tempfile
@@ -69,32 +68,33 @@ def sh(cmd, **kw):
 
 
 def timed(cmd):
-    """Wall time (s), stdout and stderr of one child."""
-    t0 = time.perf_counter()
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    out, err = p.communicate()
-    wall = time.perf_counter() - t0
-    if p.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}): {err.strip()[-2000:]}")
-    return wall, out, err
-
-
-def max_rss_mb(cmd):
-    """Peak resident memory (MB) of one run of `cmd`, from wait4's rusage."""
-    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _, status, usage = os.wait4(p.pid, 0)
-    if status != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed")
-    return usage.ru_maxrss / 1024.0
+    """Wall time (s), stdout, stderr and peak resident memory (MB, from wait4's rusage)
+    of one child."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        t0 = time.perf_counter()
+        p = subprocess.Popen(cmd, cwd=ROOT, stdout=out, stderr=err, text=True)
+        _, status, usage = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t0
+        out.seek(0)
+        err.seek(0)
+        so, se = out.read(), err.read()
+    code = os.waitstatus_to_exitcode(status)
+    if code != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({code}): {se.strip()[-2000:]}")
+    return wall, so, se, usage.ru_maxrss / 1024.0
 
 
 def best_wall(cmd, n):
+    """The fastest of `n` runs (wall, stdout, stderr) and the largest peak memory of
+    them (MB)."""
     best = (math.inf, "", "")
+    rss = 0.0
     for _ in range(n):
-        r = timed(cmd)
-        if r[0] < best[0]:
-            best = r
-    return best
+        wall, so, se, mb = timed(cmd)
+        rss = max(rss, mb)
+        if wall < best[0]:
+            best = (wall, so, se)
+    return best + (rss,)
 
 
 def phases(text):
@@ -141,8 +141,7 @@ def realtime(vvl, reps, tmp):
         ("table load, without the recording", ["--set", 'load.model="table"']),
         ("table load, with the recording", ["--set", 'load.model="table"', "--rrd", rrd]),
     ]:
-        wall, out, err = best_wall(base + extra, reps)
-        rss = max_rss_mb(base + extra)
+        wall, out, err, rss = best_wall(base + extra, reps)
         size = os.path.getsize(rrd) / 1e6 if "--rrd" in extra else None
         rows.append({"name": name, "wall_s": wall, "rtf": t_end / wall, "phases": phases(out + err),
                      "rss_mb": rss, "rrd_mb_per_s": size / t_end if size is not None else None})
@@ -222,7 +221,7 @@ def work_precision(vvl, tmp, quick):
                    "--set", f"sim.rtol={rtol}", "--set", f'sim.method="{method}"', "--set", 'load.model="table"']
             solve = math.inf
             for _ in range(3):
-                process, so, se = timed(cmd)
+                process, so, se, _ = timed(cmd)
                 # The solve alone, as for the peers: the integrator line's wall time.
                 m = re.search(r"integrator .* wall ([0-9.]+) s", so + se)
                 solve = min(solve, float(m.group(1)) if m else process)
@@ -332,7 +331,7 @@ def studies(vvl, tmp, quick):
     for schedule, samples in [("scene", 4 if quick else 20), ("every-switch", 6 if quick else 60)]:
         out = os.path.join(tmp, f"tol-{schedule}.json")
         cmd = [vvl, "tolerance", SCENE, "--samples", str(samples), "--schedule", schedule, "--out", out]
-        wall, _, err = timed(cmd)
+        wall, _, err, _ = timed(cmd)
         report = json.load(open(out))
         failing = next((f["fraction"] for f in report["failures"] if f["name"] == "verdict"), None)
         plan = re.search(r"the every-switch schedule: (.*)", err)
@@ -356,6 +355,8 @@ def main():
     ensure_venv()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "BENCHMARKS.md"))
+    ap.add_argument("--png", default=os.path.join(ROOT, "docs", "images", "work-precision.png"),
+                    help="the work-precision diagram (linked from --out)")
     ap.add_argument("--quick", action="store_true", help="fewer repetitions and samples (checks the tool)")
     a = ap.parse_args()
     reps = 1 if a.quick else 3
@@ -370,7 +371,7 @@ def main():
         bench = realtime_bench()
         print("benchmarks: work-precision (scipy Radau, diffsol)", file=sys.stderr)
         wp = work_precision(vvl, tmp, a.quick)
-        png = os.path.join(ROOT, "docs", "images", "work-precision.png")
+        png = a.png
         plot_work_precision(wp, png)
         print("benchmarks: cam rig (vvl, MuJoCo)", file=sys.stderr)
         rig = camrig(tmp, a.quick)
@@ -417,7 +418,8 @@ def main():
              "start-up: the scene, the profile check, the load table). Right-hand sides include those of the "
              "difference Jacobians."
              + ("" if wp["diffsol"] else " diffsol: not measured (tools/diffsol-bench is absent).") + "\n")
-    L.append("![work-precision](docs/images/work-precision.png)\n")
+    link = os.path.relpath(os.path.abspath(png), os.path.dirname(os.path.abspath(a.out)))
+    L.append(f"![work-precision]({link})\n")
     L.append("| solver | rtol | wall (s) | rhs evaluations | max swing error (deg) |")
     L.append("|---|---|---|---|---|")
     for r in wp["rows"]:
