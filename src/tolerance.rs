@@ -240,7 +240,7 @@ pub fn pearson(x: &[f64], y: &[f64]) -> Option<f64> {
 /// The draws of what operation and the housing's manufacture vary, about `base`'s
 /// values: both clearances (independent, normal, σ = [`CLEARANCE_SD`]), the supply
 /// pressure (normal, σ = [`SUPPLY_SD`]) and the oil temperature (uniform ±
-/// [`TEMPERATURE_HALF_RANGE_C`] °C). `vvl validate`'s tolerance criterion draws these.
+/// [`TEMPERATURE_HALF_RANGE_C`] °C). Part of [`study_draws`].
 pub fn operating_dists(base: &crate::scene::Scene) -> Vec<(String, Dist)> {
     let h = &base.value["hydraulics"];
     let num = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
@@ -282,18 +282,23 @@ pub fn operating_dists(base: &crate::scene::Scene) -> Vec<(String, Dist)> {
     ]
 }
 
-/// Runs the tolerance study of the scene at `path` (`sets` for every run).
-pub fn tolerance(
-    path: &std::path::Path,
-    sets: &[String],
-    samples: usize,
-    seed: u64,
-    threads: usize,
-    done: &(dyn Fn(usize, usize) + Sync),
-) -> Result<ToleranceReport> {
-    let base = load_scene(path, sets)?;
-    let switches: Vec<String> = crate::sweep::switch_names(&base);
-    let mut dists = operating_dists(&base);
+/// What a tolerance study of `base` draws ([`study_draws`]).
+#[derive(Debug, Clone)]
+pub struct StudyDraws {
+    /// The varied scene keys and their distributions, in the report's order.
+    pub dists: Vec<(String, Dist)>,
+    /// Overrides every sample adds before its draws (the default form-error
+    /// harmonics, when the profile states none).
+    pub sets: Vec<String>,
+}
+
+/// Everything a tolerance study of `base` varies (the module docs): the operating
+/// conditions and clearances ([`operating_dists`]), every friction coefficient, the
+/// facets of a facet-form profile and the form error of any JSON profile, about the
+/// values `base` runs (its profile with its `sprag_profile.…` overrides). `vvl
+/// tolerance` and `vvl validate`'s tolerance criterion draw these.
+pub fn study_draws(base: &crate::scene::Scene) -> Result<StudyDraws> {
+    let mut dists = operating_dists(base);
     if let Some(f) = base.value["mechanism"]["friction"].as_object() {
         for (k, v) in f {
             if let Some(mu) = v.as_f64().filter(|m| *m > 0.0) {
@@ -307,12 +312,11 @@ pub fn tolerance(
             }
         }
     }
+    // The profile as the scene runs it (the file with the scene's and `--set`'s
+    // `sprag_profile.…` overrides), in the file's own keys and units.
+    let profile = crate::scene::scene_profile_value(&base)?;
     // The sprag profile's facets (generator form): each distance and angle.
-    if let Some(file) = base.inputs.get(1)
-        && let Ok(text) = std::fs::read_to_string(file)
-        && let Ok(v) = serde_json::from_str::<serde_json::Value>(&text)
-        && let Some(facets) = v["facets"].as_array()
-    {
+    if let Some(facets) = profile.as_ref().and_then(|v| v["facets"].as_array()) {
         for (j, f) in facets.iter().enumerate() {
             if let Some(d) = f["distance_mm"].as_f64() {
                 dists.push((
@@ -336,29 +340,26 @@ pub fn tolerance(
     }
     // The profile's form error (any JSON profile): its own harmonics, or an ovality and
     // a tri-lobing about zero, added to every run's overrides.
-    let mut sets = sets.to_vec();
-    if base
-        .inputs
-        .get(1)
-        .is_some_and(|f| f.extension().is_some_and(|e| e == "json"))
-    {
-        // The mean (cos, sin) of each harmonic varied (mm).
-        let means: Vec<(f64, f64)> = if base.profile.form_error.is_empty() {
-            let list: Vec<serde_json::Value> = FORM_ERROR_LOBES
+    let mut sets = Vec::new();
+    if let Some(profile) = &profile {
+        let num = |v: &serde_json::Value| v.as_f64().unwrap_or(0.0);
+        // The mean (cos, sin) of each harmonic varied (mm), as the file gives them.
+        let means: Vec<(f64, f64)> = match profile["form_error"].as_array() {
+            Some(list) if !list.is_empty() => list
                 .iter()
-                .map(|n| serde_json::json!({"lobes": n, "cos_mm": 0.0, "sin_mm": 0.0}))
-                .collect();
-            sets.push(format!(
-                "sprag_profile.form_error={}",
-                serde_json::Value::Array(list)
-            ));
-            vec![(0.0, 0.0); FORM_ERROR_LOBES.len()]
-        } else {
-            base.profile
-                .form_error
-                .iter()
-                .map(|h| (h.cos * 1e3, h.sin * 1e3))
-                .collect()
+                .map(|h| (num(&h["cos_mm"]), num(&h["sin_mm"])))
+                .collect(),
+            _ => {
+                let list: Vec<serde_json::Value> = FORM_ERROR_LOBES
+                    .iter()
+                    .map(|n| serde_json::json!({"lobes": n, "cos_mm": 0.0, "sin_mm": 0.0}))
+                    .collect();
+                sets.push(format!(
+                    "sprag_profile.form_error={}",
+                    serde_json::Value::Array(list)
+                ));
+                vec![(0.0, 0.0); FORM_ERROR_LOBES.len()]
+            }
         };
         for (k, (a, b)) in means.iter().enumerate() {
             for (key, mean) in [("cos_mm", a), ("sin_mm", b)] {
@@ -372,6 +373,40 @@ pub fn tolerance(
             }
         }
     }
+    Ok(StudyDraws { dists, sets })
+}
+
+/// A sample's overrides (`KEY=VALUE`): its drawn values, a friction coefficient drawn
+/// below zero set to zero.
+pub fn sample_sets(job: &crate::sweep::Job) -> Vec<String> {
+    job.values
+        .iter()
+        .map(|(k, v)| {
+            let x: f64 = v.parse().unwrap_or(f64::NAN);
+            if k.starts_with("mechanism.friction.") && x < 0.0 {
+                format!("{k}=0")
+            } else {
+                format!("{k}={v}")
+            }
+        })
+        .collect()
+}
+
+/// Runs the tolerance study of the scene at `path` (`sets` for every run).
+pub fn tolerance(
+    path: &std::path::Path,
+    sets: &[String],
+    samples: usize,
+    seed: u64,
+    threads: usize,
+    done: &(dyn Fn(usize, usize) + Sync),
+) -> Result<ToleranceReport> {
+    let base = load_scene(path, sets)?;
+    let switches: Vec<String> = crate::sweep::switch_names(&base);
+    let draws = study_draws(&base)?;
+    let dists = draws.dists;
+    let mut sets = sets.to_vec();
+    sets.extend(draws.sets);
     let sets = &sets[..];
     let parameters: Vec<(String, String)> = dists
         .iter()
@@ -392,19 +427,8 @@ pub fn tolerance(
     let jobs = spec.jobs()?;
     let finished = std::sync::atomic::AtomicUsize::new(0);
     let runs = crate::study::parallel_map(&jobs, threads, |job| -> Result<Sample> {
-        // A friction coefficient drawn below zero is zero.
-        let sets_job: Vec<String> = job
-            .values
-            .iter()
-            .map(|(k, v)| {
-                let x: f64 = v.parse().unwrap_or(f64::NAN);
-                if k.starts_with("mechanism.friction.") && x < 0.0 {
-                    format!("{k}=0")
-                } else {
-                    format!("{k}={v}")
-                }
-            })
-            .collect();
+        // The drawn values; a friction coefficient drawn below zero is zero.
+        let sets_job = sample_sets(job);
         let values: Vec<f64> = job
             .values
             .iter()

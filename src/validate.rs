@@ -10,10 +10,12 @@
 //!    scene's is higher): every commanded switch reaches its lock and the run completes
 //!    (the run's verdict);
 //! 3. **tolerance** (with a scene, `samples` > 0) — the schedule at the scene's supply
-//!    over Monte Carlo samples of what manufacturing and operation vary
-//!    ([`crate::tolerance::operating_dists`]: both leakage clearances, the supply
-//!    pressure, the oil temperature); every sample's switches reach their locks. The
-//!    draws are the sweep's ([`crate::sweep`]): a function of the seed and the sample.
+//!    over Monte Carlo samples of what manufacturing and operation vary, the same
+//!    parameters as `vvl tolerance` ([`crate::tolerance::study_draws`]: both leakage
+//!    clearances, the supply pressure, the oil temperature, every friction
+//!    coefficient, the facets of a facet-form profile and the form error of a JSON
+//!    profile); every sample's switches reach their locks. The draws are the sweep's
+//!    ([`crate::sweep`]): a function of the seed and the sample.
 //!
 //! A profile that fails the geometry is not run (its runs would be refused): the
 //! dynamic criteria say so. The report is JSON (for CI) and Markdown (for a person).
@@ -25,7 +27,7 @@ use crate::geometry::{CheckParams, CheckReport, check};
 use crate::run::run_summary;
 use crate::scene::{Profile, load_scene};
 use crate::sweep::SweepSpec;
-use crate::tolerance::{CLEARANCE_SD, SUPPLY_SD, TEMPERATURE_HALF_RANGE_C};
+use crate::tolerance::{CLEARANCE_SD, FRICTION_SD, SUPPLY_SD, TEMPERATURE_HALF_RANGE_C};
 
 /// The paper's minimum supply pressure (MPa gauge).
 pub const MIN_SUPPLY_MPA_G: f64 = 0.1;
@@ -187,16 +189,19 @@ pub fn validate(
         });
     }
     if samples > 0 {
+        let draws = crate::tolerance::study_draws(&scene)?;
+        let varied = draws.dists.len();
         let spec = SweepSpec {
             axes: Vec::new(),
             samples,
             seed,
-            dists: crate::tolerance::operating_dists(&scene),
+            dists: draws.dists,
         };
         let jobs = spec.jobs()?;
         let results = crate::study::parallel_map(&jobs, threads, |job| {
             let mut sets = base.clone();
-            sets.extend(job.sets());
+            sets.extend(draws.sets.iter().cloned());
+            sets.extend(crate::tolerance::sample_sets(job));
             match schedule(scene_path, &sets) {
                 Err(e) if e.is_bad_input() => Ok((false, e.to_string())),
                 other => other,
@@ -219,9 +224,10 @@ pub fn validate(
             ok: Some(failed.is_empty()),
             detail: if failed.is_empty() {
                 format!(
-                    "{samples} of {samples} samples switch (clearances ±{:.0} %, supply ±{:.0} % at 1σ, oil ±{TEMPERATURE_HALF_RANGE_C} °C)",
+                    "{samples} of {samples} samples switch ({varied} parameters varied as in `vvl tolerance`: clearances ±{:.0} %, supply ±{:.0} %, friction ±{:.0} % at 1σ, oil ±{TEMPERATURE_HALF_RANGE_C} °C, the profile's facets and form error)",
                     CLEARANCE_SD * 100.0,
-                    SUPPLY_SD * 100.0
+                    SUPPLY_SD * 100.0,
+                    FRICTION_SD * 100.0
                 )
             } else {
                 format!("{} of {samples} samples fail: {}", failed.len(), failed.join("; "))

@@ -27,6 +27,9 @@ pub use profile::{
     MAX_VERTICES, Profile, ProfileForm, ProfileGeometry, load_profile, parse_csv, parse_profile,
     parse_profile_json, parse_two_columns, profile_schema,
 };
-pub use scene_file::{Scene, load_scene, scene_from_text, scene_schema, sha256_hex};
+pub use scene_file::{
+    Scene, load_scene, profile_value, scene_from_text, scene_profile_value, scene_schema,
+    sha256_hex,
+};
 pub use sim_section::MAX_OUTPUT_ROWS;
 pub use work::{WorkEstimate, WorkLimits};

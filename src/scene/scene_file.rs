@@ -361,12 +361,43 @@ fn overridden_profile(file: &Path, overrides: &[String]) -> Result<super::Profil
             "a CSV outline has no keys to override (sprag_profile_overrides); use a JSON profile",
         ));
     }
+    let v = profile_value(file, overrides)?;
+    super::profile::parse_profile_json(file, &v.to_string())
+}
+
+/// The JSON value of the profile file at `file` with `overrides` (`KEY=VALUE`, `--set`'s
+/// form, as in `sprag_profile_overrides`) applied: the profile a scene actually runs,
+/// as the file's own keys and units (a study's means are read from it).
+pub fn profile_value(file: &Path, overrides: &[String]) -> Result<Value> {
     let text = super::json::read_input(file)?;
     let mut v = super::json::parse_value(file, &text)?;
     for o in overrides {
         apply_set(file, &mut v, o)?;
     }
-    super::profile::parse_profile_json(file, &v.to_string())
+    Ok(v)
+}
+
+/// The JSON value of `scene`'s sprag profile with the scene's `sprag_profile_overrides`
+/// applied ([`profile_value`]); `None` for a CSV outline.
+pub fn scene_profile_value(scene: &Scene) -> Result<Option<Value>> {
+    let Some(file) = scene.inputs.get(1) else {
+        return Ok(None);
+    };
+    if !file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        return Ok(None);
+    }
+    let overrides: Vec<String> = scene.value["sprag_profile_overrides"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|s| s.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    profile_value(file, &overrides).map(Some)
 }
 
 /// SHA-256 of `bytes` as lower-case hex (64 characters).

@@ -190,3 +190,57 @@ fn the_every_switch_schedule_holds_each_kind_of_switch_once_in_a_shorter_run() {
         .unwrap();
     assert_eq!(verdict["fraction"].as_f64(), Some(0.0), "{verdict}");
 }
+
+#[test]
+fn a_tolerance_study_varies_the_profile_as_the_scene_overrides_it() {
+    // The means of the facets and of the form error are the profile the scene runs: the
+    // file with `--set sprag_profile.…` overrides, not the file alone.
+    let dir = tempdir();
+    let out = dir.path().join("over.json");
+    let r = vvl([
+        "tolerance",
+        "scenes/reference.json",
+        "--quiet",
+        "--set",
+        "load.model=\"table\"",
+        "--set",
+        "sim.t_end_s=0.05",
+        "--set",
+        "sprag_profile.facets.0.distance_mm=12.01",
+        "--set",
+        "sprag_profile.form_error=[{\"lobes\":4,\"cos_mm\":0.003,\"sin_mm\":-0.002}]",
+        "--samples",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    let mean = |key: &str| -> String {
+        let p = rep["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p[0] == key)
+            .unwrap_or_else(|| panic!("{key} not varied: {}", rep["parameters"]));
+        p[1].as_str().unwrap().to_string()
+    };
+    assert!(
+        mean("sprag_profile.facets.0.distance_mm").starts_with("normal(12.01,"),
+        "{}",
+        mean("sprag_profile.facets.0.distance_mm")
+    );
+    assert!(mean("sprag_profile.form_error.0.cos_mm").starts_with("normal(0.003,"));
+    assert!(mean("sprag_profile.form_error.0.sin_mm").starts_with("normal(-0.002,"));
+    // The profile's own harmonic replaces the default ovality and tri-lobing.
+    assert!(
+        !rep["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p[0] == "sprag_profile.form_error.1.cos_mm"),
+        "{}",
+        rep["parameters"]
+    );
+}

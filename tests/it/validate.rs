@@ -44,6 +44,22 @@ fn the_reference_profile_passes_in_the_reference_design() {
             .iter()
             .all(|c| c["ok"] == true)
     );
+    // The tolerance criterion varies what `vvl tolerance` varies: 4 operating
+    // conditions and clearances, 5 friction coefficients, 5 facets × (distance, angle),
+    // an ovality and a tri-lobing × (cos, sin).
+    let tol = v["criteria"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "tolerance")
+        .unwrap();
+    assert!(
+        tol["detail"]
+            .as_str()
+            .unwrap()
+            .contains("23 parameters varied as in `vvl tolerance`"),
+        "{tol}"
+    );
     let page = std::fs::read_to_string(&md).unwrap();
     assert!(page.contains("**PASS**"), "{page}");
 }
