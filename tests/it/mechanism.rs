@@ -299,6 +299,64 @@ fn coupled_response_converges_in_the_mechanical_step() {
     assert!((r1 - r2).abs() <= 0.02 * r2, "{r1} vs {r2}");
 }
 
+/// What the coupling step (`mechanism.step_s`: the hydraulics and rapier exchange θ, θ'
+/// and the torque once per step) does to a switch against the valve events' load, for
+/// a switch from low (low → middle) and one from middle (middle → high), against a
+/// converged run (1.25e-5 s, 1 substep × 4 iterations; 6.25e-6 s with 4 × 4 agrees
+/// within 1.2 %). Measured: at the reference's 5e-5 s × 4 × 4 the responses are 0.2 %
+/// and 0.8 % short, but the set-back of the sprag cam in a valve event is 5 % and 13 %
+/// short (2.76° against 3.19° for middle → high); at 2.5e-5 s, 1.3 % and 3.6 %. The
+/// set-back converges with the coupling step, not with rapier's iterations: 8 substeps
+/// × 4 at 5e-5 s overshoot instead (whole schedule: set-backs 26 % above 4 × 4's,
+/// middle → high 9 % slower).
+#[test]
+fn the_response_and_the_setback_converge_in_the_coupling_step() {
+    for (initial, target) in [("low", "middle"), ("middle", "high")] {
+        let run = |numerics: &[&str]| {
+            let mut sets = vec![
+                "sim.t_end_s=0.6".to_string(),
+                format!("control.initial_mode=\"{initial}\""),
+                format!("control.schedule=[{{\"t_s\":0.1,\"mode\":\"{target}\"}}]"),
+            ];
+            sets.extend(numerics.iter().map(|s| s.to_string()));
+            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+            let scene = mechanism_scene(&sets);
+            let out = run_scene(&scene, &mut |_| true).unwrap();
+            let w = summarise_scene(&scene, &out).switches[0].clone();
+            (w.response_s.unwrap(), w.max_setback_deg)
+        };
+        let reference = run(&[]);
+        let half = run(&["mechanism.step_s=2.5e-5"]);
+        let converged = run(&[
+            "mechanism.step_s=1.25e-5",
+            "mechanism.contact.solver_iterations=1",
+        ]);
+        eprintln!(
+            "{initial} → {target}: response {:.5} / {:.5} / {:.5} s, set-back {:.3} / {:.3} / {:.3}° at 5e-5 / 2.5e-5 / 1.25e-5 s",
+            reference.0, half.0, converged.0, reference.1, half.1, converged.1
+        );
+        let rel = |x: f64, y: f64| (x - y).abs() / y;
+        assert!(converged.1 > 1.0, "no set-back to compare");
+        assert!(
+            rel(reference.0, converged.0) <= 0.015,
+            "{reference:?} vs {converged:?}"
+        );
+        assert!(
+            rel(half.0, converged.0) <= 0.01,
+            "{half:?} vs {converged:?}"
+        );
+        assert!(
+            rel(half.1, converged.1) <= 0.05,
+            "{half:?} vs {converged:?}"
+        );
+        // The reference step's known bias: the set-back short, by less than 15 %.
+        assert!(
+            reference.1 < converged.1 && rel(reference.1, converged.1) <= 0.15,
+            "{reference:?} vs {converged:?}"
+        );
+    }
+}
+
 /// The quiet step (`mechanism.quiet_step_s`, where the valve stays closed and the sprag
 /// cam rests in its lock) against the fine step throughout: the same switch responses,
 /// lock margins and peak lifts within 1 %, at the paper's two pressures over the whole
