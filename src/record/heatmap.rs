@@ -1,7 +1,7 @@
 //! Heat maps of a study: one panel per quantity over a grid of two axes, a shared
 //! colour bar, failed cells crossed out in red.
 
-use super::raster::{Canvas, FAIL, INK, tick, viridis};
+use super::raster::{Canvas, FAIL, INK, PanelGrid, tick, viridis};
 
 /// One panel: a title and a value per cell, `values[row][col]` with row 0 at the bottom
 /// (the y axis's first value); None where the quantity failed (not reached).
@@ -32,13 +32,21 @@ pub struct HeatMap {
     pub panels: Vec<Panel>,
 }
 
-/// Panel size (px) and layout.
-const PANEL_W: i64 = 360;
-const PANEL_H: i64 = 260;
-const MARGIN_L: i64 = 90;
-const MARGIN_T: i64 = 100;
-const GAP_X: i64 = 130;
-const GAP_Y: i64 = 110;
+/// The panels' layout (px).
+const GRID: PanelGrid = PanelGrid {
+    w: 360,
+    h: 260,
+    left: 90,
+    top: 100,
+    gap_x: 130,
+    gap_y: 110,
+};
+const PANEL_W: i64 = GRID.w;
+const PANEL_H: i64 = GRID.h;
+const MARGIN_L: i64 = GRID.left;
+const MARGIN_T: i64 = GRID.top;
+const GAP_X: i64 = GRID.gap_x;
+/// The colour bar's width (px).
 const BAR_W: i64 = 24;
 
 /// Draws the heat map (panels in rows of `per_row`); the colour scale runs from 0 to
@@ -46,10 +54,8 @@ const BAR_W: i64 = 24;
 pub fn draw(map: &HeatMap, per_row: usize) -> Canvas {
     let n = map.panels.len().max(1);
     let per_row = per_row.clamp(1, n);
-    let rows = n.div_ceil(per_row) as i64;
-    let width = MARGIN_L + per_row as i64 * (PANEL_W + GAP_X) + BAR_W + 120;
-    let height = MARGIN_T + rows * (PANEL_H + GAP_Y);
-    let mut c = Canvas::new(width as usize, height as usize);
+    let (width, height) = GRID.size(per_row, n.div_ceil(per_row), BAR_W + 120);
+    let mut c = Canvas::new(width, height);
     c.text(MARGIN_L, 16, &map.title, 2, INK);
     let vmax = map
         .panels
@@ -60,15 +66,9 @@ pub fn draw(map: &HeatMap, per_row: usize) -> Canvas {
         .max(1e-12);
     let (nx, ny) = (map.x.len().max(1) as i64, map.y.len().max(1) as i64);
     for (k, p) in map.panels.iter().enumerate() {
-        let (col, row) = ((k % per_row) as i64, (k / per_row) as i64);
-        let x0 = MARGIN_L + col * (PANEL_W + GAP_X);
-        let y0 = MARGIN_T + row * (PANEL_H + GAP_Y);
+        let (x0, y0) = GRID.origin(k, per_row);
         // Titles wider than the panel and its gap in the small font.
-        let scale = if Canvas::text_width(&p.title, 2) > PANEL_W + GAP_X - 10 {
-            1
-        } else {
-            2
-        };
+        let scale = GRID.title_scale(&p.title);
         c.text(x0, y0 - 22 - 10 * scale, &p.title, scale, INK);
         for iy in 0..ny {
             for ix in 0..nx {
@@ -95,8 +95,7 @@ pub fn draw(map: &HeatMap, per_row: usize) -> Canvas {
             }
         }
         // Axes: the frame, ticks at the cell centres.
-        c.line(x0, y0 + PANEL_H, x0 + PANEL_W, y0 + PANEL_H, 2, INK);
-        c.line(x0, y0, x0, y0 + PANEL_H, 2, INK);
+        GRID.axes(&mut c, x0, y0);
         for (ix, v) in map.x.iter().enumerate() {
             let x = x0 + (2 * ix as i64 + 1) * PANEL_W / (2 * nx);
             c.line(x, y0 + PANEL_H, x, y0 + PANEL_H + 6, 2, INK);

@@ -1,6 +1,6 @@
 //! Histograms of a study's figures and a bar chart of correlations, one panel each.
 
-use super::raster::{Canvas, INK, tick};
+use super::raster::{Canvas, INK, PanelGrid, tick};
 
 /// One histogram: a title (with the unit) and the values.
 #[derive(Debug, Clone)]
@@ -11,12 +11,17 @@ pub struct Histogram {
     pub values: Vec<f64>,
 }
 
-const W: i64 = 360;
-const H: i64 = 200;
-const ML: i64 = 60;
-const MT: i64 = 70;
-const GX: i64 = 90;
-const GY: i64 = 100;
+/// The panels' layout.
+const GRID: PanelGrid = PanelGrid {
+    w: 360,
+    h: 200,
+    left: 60,
+    top: 70,
+    gap_x: 90,
+    gap_y: 100,
+};
+const W: i64 = GRID.w;
+const H: i64 = GRID.h;
 /// Bars per histogram.
 pub const BINS: usize = 20;
 
@@ -29,26 +34,16 @@ pub fn draw(
 ) -> Canvas {
     let panels = hists.len() + usize::from(correlations.is_some());
     let per_row = 3usize.min(panels.max(1));
-    let rows = panels.div_ceil(per_row).max(1) as i64;
-    let mut c = Canvas::new(
-        (ML + per_row as i64 * (W + GX)) as usize,
-        (MT + rows * (H + GY)) as usize,
-    );
-    c.text(ML, 16, title, 2, INK);
+    let rows = panels.div_ceil(per_row).max(1);
+    let (width, height) = GRID.size(per_row, rows, 0);
+    let mut c = Canvas::new(width, height);
+    c.text(GRID.left, 16, title, 2, INK);
     for (k, h) in hists.iter().enumerate() {
-        let (x0, y0) = (
-            ML + (k % per_row) as i64 * (W + GX),
-            MT + (k / per_row) as i64 * (H + GY),
-        );
-        let scale = if Canvas::text_width(&h.title, 2) > W + GX - 10 {
-            1
-        } else {
-            2
-        };
+        let (x0, y0) = GRID.origin(k, per_row);
+        let scale = GRID.title_scale(&h.title);
         c.text(x0, y0 - 22 - 10 * scale + 10, &h.title, scale, INK);
         let v: Vec<f64> = h.values.iter().copied().filter(|x| x.is_finite()).collect();
-        c.line(x0, y0 + H, x0 + W, y0 + H, 2, INK);
-        c.line(x0, y0, x0, y0 + H, 2, INK);
+        GRID.axes(&mut c, x0, y0);
         if v.is_empty() {
             c.text(x0 + 10, y0 + H / 2, "no values", 1, INK);
             continue;
@@ -87,11 +82,7 @@ pub fn draw(
         c.text(x0, y0 + H + 24, &t, 1, INK);
     }
     if let Some((what, r)) = correlations {
-        let k = hists.len();
-        let (x0, y0) = (
-            ML + (k % per_row) as i64 * (W + GX),
-            MT + (k / per_row) as i64 * (H + GY),
-        );
+        let (x0, y0) = GRID.origin(hists.len(), per_row);
         c.text(x0, y0 - 22, &format!("correlation with {what}"), 1, INK);
         let mid = x0 + W / 2;
         c.line(mid, y0, mid, y0 + H, 1, INK);

@@ -156,3 +156,58 @@ pub fn tick(v: f64) -> String {
         format!("{v:.3}")
     }
 }
+
+/// The layout of a picture of equal panels in rows (px): the panel's size, the left and
+/// top margins and the gaps between panels (which hold the axis labels).
+#[derive(Debug, Clone, Copy)]
+pub struct PanelGrid {
+    /// Panel width.
+    pub w: i64,
+    /// Panel height.
+    pub h: i64,
+    /// Left margin.
+    pub left: i64,
+    /// Top margin (the picture's title and the first row's panel titles).
+    pub top: i64,
+    /// Horizontal gap after each panel.
+    pub gap_x: i64,
+    /// Vertical gap after each row.
+    pub gap_y: i64,
+}
+
+impl PanelGrid {
+    /// The picture's size for `rows` rows of `per_row` panels, `extra_w` wider (a colour
+    /// bar).
+    pub fn size(&self, per_row: usize, rows: usize, extra_w: i64) -> (usize, usize) {
+        (
+            (self.left + per_row as i64 * (self.w + self.gap_x) + extra_w) as usize,
+            (self.top + rows as i64 * (self.h + self.gap_y)) as usize,
+        )
+    }
+
+    /// The top-left corner of panel `k` when rows hold `per_row` panels.
+    pub fn origin(&self, k: usize, per_row: usize) -> (i64, i64) {
+        let per_row = per_row.max(1);
+        (
+            self.left + (k % per_row) as i64 * (self.w + self.gap_x),
+            self.top + (k / per_row) as i64 * (self.h + self.gap_y),
+        )
+    }
+
+    /// The font scale of a panel title: 2, or 1 for a title wider than the panel and its
+    /// gap in the large font.
+    pub fn title_scale(&self, title: &str) -> i64 {
+        if Canvas::text_width(title, 2) > self.w + self.gap_x - 10 {
+            1
+        } else {
+            2
+        }
+    }
+
+    /// The panel's axes at `(x0, y0)`: the x axis along its bottom, the y axis along
+    /// its left side.
+    pub fn axes(&self, c: &mut Canvas, x0: i64, y0: i64) {
+        c.line(x0, y0 + self.h, x0 + self.w, y0 + self.h, 2, INK);
+        c.line(x0, y0, x0, y0 + self.h, 2, INK);
+    }
+}
