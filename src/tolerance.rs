@@ -314,7 +314,7 @@ pub fn study_draws(base: &crate::scene::Scene) -> Result<StudyDraws> {
     }
     // The profile as the scene runs it (the file with the scene's and `--set`'s
     // `sprag_profile.…` overrides), in the file's own keys and units.
-    let profile = crate::scene::scene_profile_value(&base)?;
+    let profile = crate::scene::scene_profile_value(base)?;
     // The sprag profile's facets (generator form): each distance and angle.
     if let Some(facets) = profile.as_ref().and_then(|v| v["facets"].as_array()) {
         for (j, f) in facets.iter().enumerate() {

@@ -33,6 +33,26 @@ fn study(dir: &std::path::Path, name: &str, threads: &str, supply: &str) -> serd
     serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
 }
 
+/// `vvl tolerance scenes/reference.json --quiet` with the table load, `args`, and its
+/// report (`--out`) parsed.
+fn report(args: &[&str]) -> serde_json::Value {
+    let dir = tempdir();
+    let out = dir.path().join("report.json");
+    let mut all = vec![
+        "tolerance",
+        "scenes/reference.json",
+        "--quiet",
+        "--set",
+        "load.model=\"table\"",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    all.extend_from_slice(args);
+    let r = vvl(all);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
 #[test]
 fn a_tolerance_study_is_reproducible_and_reports_percentiles_failures_and_correlations() {
     let dir = tempdir();
@@ -123,24 +143,7 @@ fn a_tolerance_study_is_reproducible_and_reports_percentiles_failures_and_correl
 
 #[test]
 fn the_every_switch_schedule_holds_each_kind_of_switch_once_in_a_shorter_run() {
-    let dir = tempdir();
-    let out = dir.path().join("short.json");
-    let r = vvl([
-        "tolerance",
-        "scenes/reference.json",
-        "--quiet",
-        "--set",
-        "load.model=\"table\"",
-        "--schedule",
-        "every-switch",
-        "--samples",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+    let rep = report(&["--schedule", "every-switch", "--samples", "2"]);
     let sets: Vec<&str> = rep["sets"]
         .as_array()
         .unwrap()
@@ -195,14 +198,7 @@ fn the_every_switch_schedule_holds_each_kind_of_switch_once_in_a_shorter_run() {
 fn a_tolerance_study_varies_the_profile_as_the_scene_overrides_it() {
     // The means of the facets and of the form error are the profile the scene runs: the
     // file with `--set sprag_profile.…` overrides, not the file alone.
-    let dir = tempdir();
-    let out = dir.path().join("over.json");
-    let r = vvl([
-        "tolerance",
-        "scenes/reference.json",
-        "--quiet",
-        "--set",
-        "load.model=\"table\"",
+    let rep = report(&[
         "--set",
         "sim.t_end_s=0.05",
         "--set",
@@ -211,12 +207,7 @@ fn a_tolerance_study_varies_the_profile_as_the_scene_overrides_it() {
         "sprag_profile.form_error=[{\"lobes\":4,\"cos_mm\":0.003,\"sin_mm\":-0.002}]",
         "--samples",
         "2",
-        "--out",
-        out.to_str().unwrap(),
     ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
     let mean = |key: &str| -> String {
         let p = rep["parameters"]
             .as_array()
