@@ -8,7 +8,7 @@
 //!
 //! A single step is a switch between neighbouring lock positions (low ↔ middle ↔ high);
 //! its response is the time from the command to the sprag cam's arrival at the lock
-//! ([`crate::coupling::Switch`]), `None` when it did not arrive before the next command
+//! ([`crate::coupling::SwitchReport`]), `None` when it did not arrive before the next command
 //! or the end of the run.
 
 use serde::Serialize;

@@ -13,8 +13,12 @@
 //! form error (the profile's `form_error` harmonics, `crate::scene::profile`): the
 //! cosine and sine coefficient of each harmonic the profile states (normal about its
 //! value), or, when it states none, of an ovality (2 lobes) and a tri-lobing (3 lobes)
-//! about zero, each with σ = [`FORM_ERROR_SD_MM`]. **Not varied** (a simplification,
-//! stated): the form of a CSV outline (a CSV has no keys to vary).
+//! about zero, each with σ = [`FORM_ERROR_SD_MM`]. Every mean is the value the scene
+//! runs: a profile key is read from the profile file with the scene's and `--set`'s
+//! `sprag_profile.…` overrides applied ([`crate::scene::scene_profile_value`]). The
+//! same draws make `vvl validate`'s tolerance criterion ([`study_draws`]). **Not
+//! varied** (a simplification, stated): the form of a CSV outline (a CSV has no keys to
+//! vary).
 //!
 //! **Figures**: percentiles p1, p50, p99 (linear between order statistics) of each
 //! switch's response (over the samples where it arrived) and of the smallest lock

@@ -97,7 +97,7 @@ pub fn difference_jacobian<S: OdeSystem + ?Sized>(
 )]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
-    /// Kennedy & Carpenter ESDIRK3(2)4L[2]SA.
+    /// Kennedy & Carpenter ESDIRK3(2)4L\[2\]SA.
     Esdirk3,
     /// Alexander's SDIRK2.
     Sdirk2,

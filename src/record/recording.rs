@@ -17,7 +17,7 @@ use crate::hydraulics::{Chamber, LPM_PER_M3_S};
 /// 350 N at middle lift is a 14 mm arrow, as long as the tappet is wide).
 pub const FORCE_N_PER_MM: f64 = 25.0;
 
-/// The colour of each body's outline (RGB), in [`Body::ALL`]'s order: distinct hues,
+/// The colour of each body's outline (RGB), in [`crate::mechanism::Body::ALL`]'s order: distinct hues,
 /// none of them the force arrows' magenta or the contact points' yellow.
 pub const BODY_COLOURS: [[u8; 3]; 5] = [
     [235, 140, 30],  // camshaft: orange

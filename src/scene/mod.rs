@@ -2,7 +2,7 @@
 //!
 //! Parsing goes raw serde structs (`deny_unknown_fields`) → validated types, and every
 //! error names the file, the key path or line, and what is wrong. A scene is validated
-//! section by section (one module each) with one [`validate`] helper.
+//! section by section (one module each) with one `validate` helper.
 
 mod control_section;
 mod geometry_section;
