@@ -380,14 +380,31 @@ pub fn study_draws(base: &crate::scene::Scene) -> Result<StudyDraws> {
     Ok(StudyDraws { dists, sets })
 }
 
+/// A drawn value as a run takes it: a friction coefficient drawn below zero is zero.
+fn as_run(key: &str, x: f64) -> f64 {
+    if key.starts_with("mechanism.friction.") {
+        x.max(0.0)
+    } else {
+        x
+    }
+}
+
+/// A sample's drawn values as its runs take them ([`as_run`]), in the draws' order.
+fn sample_values(job: &crate::sweep::Job) -> Vec<f64> {
+    job.values
+        .iter()
+        .map(|(k, v)| as_run(k, v.parse().unwrap_or(f64::NAN)))
+        .collect()
+}
+
 /// A sample's overrides (`KEY=VALUE`): its drawn values, a friction coefficient drawn
-/// below zero set to zero.
+/// below zero set to zero ([`as_run`]); the others as drawn, in the draw's own text.
 pub fn sample_sets(job: &crate::sweep::Job) -> Vec<String> {
     job.values
         .iter()
         .map(|(k, v)| {
             let x: f64 = v.parse().unwrap_or(f64::NAN);
-            if k.starts_with("mechanism.friction.") && x < 0.0 {
+            if as_run(k, x) > x {
                 format!("{k}=0")
             } else {
                 format!("{k}={v}")
@@ -431,20 +448,9 @@ pub fn tolerance(
     let jobs = spec.jobs()?;
     let finished = std::sync::atomic::AtomicUsize::new(0);
     let runs = crate::study::parallel_map(&jobs, threads, |job| -> Result<Sample> {
-        // The drawn values; a friction coefficient drawn below zero is zero.
+        // The drawn values as the run takes them (friction at least zero).
         let sets_job = sample_sets(job);
-        let values: Vec<f64> = job
-            .values
-            .iter()
-            .map(|(k, v)| {
-                let x: f64 = v.parse().unwrap_or(f64::NAN);
-                if k.starts_with("mechanism.friction.") {
-                    x.max(0.0)
-                } else {
-                    x
-                }
-            })
-            .collect();
+        let values = sample_values(job);
         let mut all = sets.to_vec();
         all.extend(sets_job);
         let mut s = Sample {
