@@ -230,9 +230,10 @@ impl Actuator {
                 for k in 0..n {
                     y1[k] = y[k] + fp[k];
                 }
-                let t1 = circuit
-                    .eval(theta_p, omega_p, y1.as_slice(), spool, fp.as_mut_slice())
-                    .drive_torque;
+                // The drive torque depends on the chamber pressures alone (K_T·Δp): no
+                // need to evaluate the rest of the circuit at y + δy.
+                let [a1, a2, b1, b2] = circuit.layout.chambers.map(|i| y1[i]).0;
+                let t1 = circuit.params.rotor.drive_torque(a1, a2, b1, b2);
                 (t1 - t0) / delta
             };
             const D_THETA: f64 = 1e-6;

@@ -9,6 +9,18 @@
 //! states: each solve is two passes of contiguous dot products with no views or
 //! bounds-checked column walks (nalgebra's generic dynamic solve was a tenth of a
 //! coupled run). Tested against nalgebra's on random matrices.
+//!
+//! **Trailing identity block.** The circuit's last states are quadratures (volumes
+//! integrated for the bookkeeping) that nothing depends on: their Jacobian columns are
+//! zero, so the last `n − m` columns of `M` are `c₀` times identity columns. Partial
+//! pivoting never moves such a row up unless one of its entries in the first `m`
+//! columns is the largest of its column; while it does not, elimination leaves those
+//! columns as they are, and the factorisation and both substitutions only need the first
+//! `m` columns and, for the trailing rows, their first `m` entries (`(3n − 2m)/n` of the
+//! work instead of the whole). [`DenseLu::shifted`] finds `m` from `J`'s zero columns,
+//! takes this shortcut and falls back to the full elimination when a trailing row would
+//! be a pivot. The result is the full algorithm's to the bit: the skipped operations are
+//! additions of `±0` (tested).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -16,6 +28,9 @@ use nalgebra::{DMatrix, DVector};
 #[derive(Debug, Clone)]
 pub struct DenseLu {
     n: usize,
+    /// Columns `m..n` of the factorised matrix are multiples of identity columns, and
+    /// no row `≥ m` was a pivot: the work is confined to the first `m` columns.
+    m: usize,
     /// Row-major: `U` on and above the diagonal, `L` (unit diagonal implied) below.
     lu: Vec<f64>,
     /// Row swapped with row `k` at elimination step `k`.
@@ -29,13 +44,86 @@ impl DenseLu {
     /// without forming it first.
     pub fn shifted(c0: f64, c1: f64, j: &DMatrix<f64>) -> Self {
         let n = j.nrows();
-        let mut lu = vec![0.0; n * n];
-        for r in 0..n {
-            for c in 0..n {
-                lu[r * n + c] = c1 * j[(r, c)] + if r == c { c0 } else { 0.0 };
+        // nalgebra stores J column by column.
+        let columns = j.as_slice();
+        let build = || {
+            let mut lu = vec![0.0; n * n];
+            for (c, column) in columns.chunks_exact(n).enumerate() {
+                for (r, &v) in column.iter().enumerate() {
+                    lu[r * n + c] = c1 * v + if r == c { c0 } else { 0.0 };
+                }
+            }
+            lu
+        };
+        // The trailing columns of J that are zero: there M is c₀ times the identity.
+        let m = columns
+            .chunks_exact(n)
+            .rposition(|column| column.iter().any(|&v| v != 0.0))
+            .map_or(0, |c| c + 1);
+        if m < n
+            && let Some(lu) = Self::factor_leading(n, m, build())
+        {
+            return lu;
+        }
+        Self::factor(n, build())
+    }
+
+    /// [`DenseLu::factor`] of a matrix whose columns `m..n` are multiples of identity
+    /// columns (module docs), or `None` when a row `≥ m` would be a pivot (then the
+    /// full elimination is needed).
+    fn factor_leading(n: usize, m: usize, mut a: Vec<f64>) -> Option<Self> {
+        let mut swaps: Vec<usize> = (0..n).collect();
+        let mut invertible = true;
+        for k in 0..m {
+            let mut p = k;
+            let mut best = a[k * n + k].abs();
+            for r in k + 1..n {
+                let v = a[r * n + k].abs();
+                if v > best {
+                    (p, best) = (r, v);
+                }
+            }
+            if p >= m {
+                return None;
+            }
+            swaps[k] = p;
+            if p != k {
+                for c in 0..m {
+                    a.swap(k * n + c, p * n + c);
+                }
+            }
+            let pivot = a[k * n + k];
+            if pivot == 0.0 || !pivot.is_finite() {
+                invertible = false;
+                continue;
+            }
+            let inv = 1.0 / pivot;
+            for r in k + 1..n {
+                let f = a[r * n + k] * inv;
+                a[r * n + k] = f;
+                if f != 0.0 {
+                    let (top, bottom) = a.split_at_mut(r * n);
+                    let row_k = &top[k * n + k + 1..k * n + m];
+                    let row_r = &mut bottom[k + 1..m];
+                    for (x, &u) in row_r.iter_mut().zip(row_k) {
+                        *x -= f * u;
+                    }
+                }
             }
         }
-        Self::factor(n, lu)
+        for k in m..n {
+            let pivot = a[k * n + k];
+            if pivot == 0.0 || !pivot.is_finite() {
+                invertible = false;
+            }
+        }
+        Some(Self {
+            n,
+            m,
+            lu: a,
+            swaps,
+            invertible,
+        })
     }
 
     /// Factorises the row-major `n × n` matrix `a`.
@@ -78,6 +166,7 @@ impl DenseLu {
         }
         Self {
             n,
+            m: n,
             lu: a,
             swaps,
             invertible,
@@ -90,19 +179,24 @@ impl DenseLu {
         if !self.invertible || b.len() != self.n {
             return false;
         }
-        let n = self.n;
+        let (n, m) = (self.n, self.m);
         let x = b.as_mut_slice();
-        for (k, &p) in self.swaps.iter().enumerate() {
+        for (k, &p) in self.swaps.iter().enumerate().take(m) {
             x.swap(k, p);
         }
+        // Forward: rows below m only see the first m columns of L (the rest is ±0).
         for i in 1..n {
-            let row = &self.lu[i * n..i * n + i];
-            let s: f64 = row.iter().zip(&x[..i]).map(|(l, y)| l * y).sum();
+            let row = &self.lu[i * n..i * n + i.min(m)];
+            let s: f64 = row.iter().zip(&x[..i.min(m)]).map(|(l, y)| l * y).sum();
             x[i] -= s;
         }
-        for i in (0..n).rev() {
-            let row = &self.lu[i * n + i + 1..i * n + n];
-            let s: f64 = row.iter().zip(&x[i + 1..]).map(|(u, y)| u * y).sum();
+        // Backward: the trailing rows are diagonal; U's trailing columns are ±0.
+        for (i, xi) in x.iter_mut().enumerate().skip(m) {
+            *xi /= self.lu[i * n + i];
+        }
+        for i in (0..m).rev() {
+            let row = &self.lu[i * n + i + 1..i * n + m];
+            let s: f64 = row.iter().zip(&x[i + 1..m]).map(|(u, y)| u * y).sum();
             x[i] = (x[i] - s) / self.lu[i * n + i];
         }
         true
@@ -152,6 +246,70 @@ mod tests {
                 r.amax()
             );
         }
+    }
+
+    /// `matrix` with its last `q` columns zero (quadratures) and its last `q` rows scaled
+    /// by `row_scale` (how strongly the quadratures depend on the other states).
+    fn with_quadratures(n: usize, q: usize, seed: u64, row_scale: f64) -> DMatrix<f64> {
+        let mut j = matrix(n, seed);
+        for c in n - q..n {
+            j.column_mut(c).fill(0.0);
+        }
+        for r in n - q..n {
+            j.row_mut(r).scale_mut(row_scale);
+        }
+        j
+    }
+
+    /// The full elimination of `c₀I + c₁J`, without the trailing-block shortcut.
+    fn full(c0: f64, c1: f64, j: &DMatrix<f64>) -> DenseLu {
+        let n = j.nrows();
+        let a = (0..n * n)
+            .map(|k| c1 * j[(k / n, k % n)] + if k / n == k % n { c0 } else { 0.0 })
+            .collect();
+        DenseLu::factor(n, a)
+    }
+
+    #[test]
+    fn the_trailing_identity_block_gives_the_full_eliminations_result() {
+        for (n, q, seed) in [(16, 4, 7), (14, 4, 8), (18, 4, 9), (5, 1, 10), (3, 3, 11)] {
+            let j = with_quadratures(n, q, seed, 1e-3);
+            let c = -2.5e-5;
+            let lu = DenseLu::shifted(1.0, c, &j);
+            assert_eq!(lu.m, n - q, "n {n}: the shortcut is taken");
+            let reference = full(1.0, c, &j);
+            assert_eq!(reference.m, n);
+            for k in 0..3 {
+                let b = DVector::from_fn(n, |i, _| ((i + 3 * k) as f64 * 0.7 + 0.1).sin() * 1e3);
+                let (mut got, mut want) = (b.clone(), b.clone());
+                assert!(lu.solve_mut(&mut got) && reference.solve_mut(&mut want));
+                for i in 0..n {
+                    // Equal as numbers (the skipped work only adds ±0).
+                    assert!(
+                        got[i] == want[i],
+                        "n {n}: x[{i}] = {:e} vs {:e}",
+                        got[i],
+                        want[i]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_trailing_row_that_would_pivot_takes_the_full_elimination() {
+        let (n, q) = (8, 3);
+        // Trailing rows far larger than the leading block: one of them is a pivot.
+        let j = with_quadratures(n, q, 12, 1e9);
+        let lu = DenseLu::shifted(1.0, -1.0, &j);
+        assert_eq!(lu.m, n, "fell back to the full elimination");
+        let reference = full(1.0, -1.0, &j);
+        let b = DVector::from_fn(n, |i, _| i as f64 - 2.5);
+        let (mut got, mut want) = (b.clone(), b.clone());
+        assert!(lu.solve_mut(&mut got) && reference.solve_mut(&mut want));
+        assert_eq!(got, want);
+        let m = DMatrix::identity(n, n) - &j;
+        assert!((&m * &got - &b).amax() <= 1e-6 * b.amax());
     }
 
     #[test]
