@@ -70,6 +70,11 @@ pub struct Scene {
     /// lobe table, the intermediate cam and its output contour (outputs must not
     /// overwrite any of them).
     pub inputs: Vec<PathBuf>,
+    /// The SHA-256 of each of `inputs` (in their order), taken when the scene was
+    /// loaded: the scene file's of the text that was parsed, each other's of the file
+    /// read again as soon as the scene was built from it. A file edited during a run
+    /// does not change what the run's provenance says it ran.
+    pub input_hashes: Vec<InputHash>,
     /// The scene file.
     pub path: PathBuf,
     /// The JSON after overrides (echoed into outputs).
@@ -114,8 +119,9 @@ pub const FILE_KEYS: [&str; 3] = [
 
 impl Scene {
     /// Where a run of this scene comes from ([`Provenance`]): the version and commit,
-    /// the overrides, the SHA-256 of every input file, and the effective scene with its
-    /// file paths made absolute. Reads the input files again to hash them.
+    /// the overrides, the SHA-256 of every input file as it was loaded
+    /// ([`Scene::input_hashes`]), and the effective scene with its file paths made
+    /// absolute.
     pub fn provenance(&self) -> Provenance {
         let base = self.path.parent().unwrap_or(Path::new("."));
         let mut effective = self.value.clone();
@@ -132,15 +138,7 @@ impl Scene {
                 *v = Value::String(abs.to_string_lossy().into_owned());
             }
         }
-        let inputs = self
-            .inputs
-            .iter()
-            .map(|p| InputHash {
-                path: p.to_string_lossy().into_owned(),
-                sha256: std::fs::read(p)
-                    .map_or_else(|e| format!("unreadable: {e}"), |b| sha256_hex(&b)),
-            })
-            .collect();
+        let inputs = self.input_hashes.clone();
         Provenance {
             vvl_version: env!("CARGO_PKG_VERSION"),
             vvl_commit: env!("VVL_GIT_COMMIT"),
@@ -221,6 +219,19 @@ pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene
         },
         &mut inputs,
     )?;
+    // The inputs' hashes now, while they are what was parsed.
+    let input_hashes = inputs
+        .iter()
+        .enumerate()
+        .map(|(k, p)| InputHash {
+            path: p.to_string_lossy().into_owned(),
+            sha256: if k == 0 {
+                sha256_hex(text.as_bytes())
+            } else {
+                std::fs::read(p).map_or_else(|e| format!("unreadable: {e}"), |b| sha256_hex(&b))
+            },
+        })
+        .collect();
     let h0 = check.map.query(check.params.shift - setup.initial_swing).h;
     let lift_levels = mechanism_section::check_reach(&mv, &mechanism, hs, h0)?;
     // The work, before the lock cycles of a table load or any other dynamics.
@@ -260,6 +271,7 @@ pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene
     Ok(Scene {
         path: path.to_path_buf(),
         inputs,
+        input_hashes,
         value,
         profile,
         check,

@@ -1079,6 +1079,54 @@ fn the_summarys_effective_scene_reproduces_the_run() {
 }
 
 #[test]
+fn the_provenance_hashes_the_inputs_as_they_were_loaded() {
+    // A copy of the reference scene and its files, so that one can be edited.
+    let dir = tempdir();
+    for sub in ["scenes", "profiles"] {
+        std::fs::create_dir(dir.path().join(sub)).unwrap();
+    }
+    std::fs::copy(repo().join(SCENE), dir.path().join(SCENE)).unwrap();
+    for f in std::fs::read_dir(repo().join("profiles")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, dir.path().join("profiles").join(f.file_name().unwrap())).unwrap();
+    }
+    let scene_path = dir.path().join(SCENE);
+    let scene = vvl::scene::load_scene(&scene_path, &[]).unwrap();
+    // The sprag profile edited after the scene was loaded, as during a long run.
+    let profile = dir.path().join("profiles/mechanism_sprag.json");
+    let loaded = std::fs::read(&profile).unwrap();
+    let mut edited = loaded.clone();
+    edited.extend_from_slice(b"\n\n");
+    std::fs::write(&profile, &edited).unwrap();
+    let p = scene.provenance();
+    assert_eq!(p.inputs.len(), scene.inputs.len());
+    let hash = |name: &str| {
+        p.inputs
+            .iter()
+            .find(|i| i.path.ends_with(name))
+            .unwrap_or_else(|| panic!("{name} in {:?}", p.inputs))
+            .sha256
+            .clone()
+    };
+    assert_eq!(
+        hash("mechanism_sprag.json"),
+        vvl::scene::sha256_hex(&loaded)
+    );
+    assert_ne!(
+        hash("mechanism_sprag.json"),
+        vvl::scene::sha256_hex(&edited)
+    );
+    assert_eq!(
+        hash("reference.json"),
+        vvl::scene::sha256_hex(&std::fs::read(&scene_path).unwrap())
+    );
+    assert_eq!(
+        hash("reference_lobe.csv"),
+        vvl::scene::sha256_hex(&std::fs::read(repo().join("profiles/reference_lobe.csv")).unwrap())
+    );
+}
+
+#[test]
 fn vvl_diff_of_a_run_against_itself_is_empty_and_names_the_switches_that_moved() {
     let dir = tempdir();
     let run_at = |p: &str| {
