@@ -145,7 +145,12 @@ def realtime(vvl, reps, tmp):
         size = os.path.getsize(rrd) / 1e6 if "--rrd" in extra else None
         rows.append({"name": name, "wall_s": wall, "rtf": t_end / wall, "phases": phases(out + err),
                      "rss_mb": rss, "rrd_mb_per_s": size / t_end if size is not None else None})
-    return t_end, rows
+    # The start-up of each load model: the same command with 1 ms simulated.
+    startup = {}
+    for load in ["contact", "table"]:
+        cmd = base + ["--set", f'load.model="{load}"', "--set", "sim.t_end_s=0.001"]
+        startup[load] = best_wall(cmd, reps)[0]
+    return t_end, rows, startup
 
 
 def realtime_bench():
@@ -366,7 +371,7 @@ def main():
     env = environment(vvl)
     with tempfile.TemporaryDirectory() as tmp:
         print("benchmarks: real-time factor", file=sys.stderr)
-        t_end, rt = realtime(vvl, reps, tmp)
+        t_end, rt, startup = realtime(vvl, reps, tmp)
         print("benchmarks: cargo bench --bench realtime", file=sys.stderr)
         bench = realtime_bench()
         print("benchmarks: work-precision (scipy Radau, diffsol)", file=sys.stderr)
@@ -403,6 +408,9 @@ def main():
         for k, v in p.items():
             L.append(f"| {k} | {v:.3f} | {100 * v / total:.0f} % |")
         L.append("")
+    L.append(f"Start-up (the same command with `--set sim.t_end_s=0.001`, best of {reps}): "
+             f"{startup['contact']:.3f} s with the contact load, {startup['table']:.3f} s with the table "
+             "load (the scene, the profile check and, for the table, its lock cycles in rapier).\n")
     L.append("Goals: >= 10x real time with the contact load without the recording, >= 8x with it; "
              ">= 25x for the table load.\n")
 
@@ -414,9 +422,9 @@ def main():
     L.append(f"Error: the largest swing-angle difference on the output grid from scipy Radau at rtol {ref['rtol']:g} "
              f"({ref['wall_s']:.1f} s wall, {ref['nfev']} right-hand sides). scipy integrates the same "
              "right-hand side through libvvl.so (src/ffi.rs), restarted at every mode command. Every wall "
-             "time is of the solve alone (best of 3 for vvl and diffsol; a vvl process adds about 0.25 s of "
-             "start-up: the scene, the profile check, the load table). Right-hand sides include those of the "
-             "difference Jacobians."
+             "time is of the solve alone (best of 3 for vvl and diffsol; a vvl process adds its "
+             f"start-up, {startup['table']:.2f} s with the table load: above). Right-hand sides include those "
+             "of the difference Jacobians."
              + ("" if wp["diffsol"] else " diffsol: not measured (tools/diffsol-bench is absent).") + "\n")
     link = os.path.relpath(os.path.abspath(png), os.path.dirname(os.path.abspath(a.out)))
     L.append(f"![work-precision]({link})\n")

@@ -16,8 +16,9 @@
 //! pivoting never moves such a row up unless one of its entries in the first `m`
 //! columns is the largest of its column; while it does not, elimination leaves those
 //! columns as they are, and the factorisation and both substitutions only need the first
-//! `m` columns and, for the trailing rows, their first `m` entries (`(3n − 2m)/n` of the
-//! work instead of the whole). [`DenseLu::shifted`] finds `m` from `J`'s zero columns,
+//! `m` columns and, for the trailing rows, their first `m` entries (with the circuit's 16
+//! states and 4 quadratures: 62 % of the elimination's multiply–adds, 75 % of a solve's
+//! and 12 divisions instead of 16). [`DenseLu::shifted`] finds `m` from `J`'s zero columns,
 //! takes this shortcut and falls back to the full elimination when a trailing row would
 //! be a pivot. The result is the full algorithm's to the bit: the skipped operations are
 //! additions of `±0` (tested).
