@@ -398,7 +398,8 @@ fn sample_values(job: &crate::sweep::Job) -> Vec<f64> {
 }
 
 /// A sample's overrides (`KEY=VALUE`): its drawn values, a friction coefficient drawn
-/// below zero set to zero ([`as_run`]); the others as drawn, in the draw's own text.
+/// below zero set to zero (as a run takes it); the others as drawn, in the draw's own
+/// text.
 pub fn sample_sets(job: &crate::sweep::Job) -> Vec<String> {
     job.values
         .iter()

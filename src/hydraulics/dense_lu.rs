@@ -61,18 +61,17 @@ impl DenseLu {
             .chunks_exact(n)
             .rposition(|column| column.iter().any(|&v| v != 0.0))
             .map_or(0, |c| c + 1);
-        if m < n
-            && let Some(lu) = Self::factor_leading(n, m, build())
-        {
-            return lu;
+        let shortcut = (m < n).then(|| Self::factor(n, m, build())).flatten();
+        match shortcut.or_else(|| Self::factor(n, n, build())) {
+            Some(lu) => lu,
+            None => unreachable!("with m = n no row is a trailing one, so none is refused"),
         }
-        Self::factor(n, build())
     }
 
-    /// [`DenseLu::factor`] of a matrix whose columns `m..n` are multiples of identity
-    /// columns (module docs), or `None` when a row `≥ m` would be a pivot (then the
-    /// full elimination is needed).
-    fn factor_leading(n: usize, m: usize, mut a: Vec<f64>) -> Option<Self> {
+    /// Factorises the row-major `n × n` matrix `a` whose columns `m..n` are multiples of
+    /// identity columns (module docs; `m = n`: any matrix, the full elimination), or
+    /// `None` when a row `≥ m` would be a pivot (then the full elimination is needed).
+    fn factor(n: usize, m: usize, mut a: Vec<f64>) -> Option<Self> {
         let mut swaps: Vec<usize> = (0..n).collect();
         let mut invertible = true;
         for k in 0..m {
@@ -125,53 +124,6 @@ impl DenseLu {
             swaps,
             invertible,
         })
-    }
-
-    /// Factorises the row-major `n × n` matrix `a`.
-    fn factor(n: usize, mut a: Vec<f64>) -> Self {
-        let mut swaps = vec![0; n];
-        let mut invertible = true;
-        for k in 0..n {
-            let mut p = k;
-            let mut best = a[k * n + k].abs();
-            for r in k + 1..n {
-                let v = a[r * n + k].abs();
-                if v > best {
-                    (p, best) = (r, v);
-                }
-            }
-            swaps[k] = p;
-            if p != k {
-                for c in 0..n {
-                    a.swap(k * n + c, p * n + c);
-                }
-            }
-            let pivot = a[k * n + k];
-            if pivot == 0.0 || !pivot.is_finite() {
-                invertible = false;
-                continue;
-            }
-            let inv = 1.0 / pivot;
-            for r in k + 1..n {
-                let f = a[r * n + k] * inv;
-                a[r * n + k] = f;
-                if f != 0.0 {
-                    let (top, bottom) = a.split_at_mut(r * n);
-                    let row_k = &top[k * n + k + 1..k * n + n];
-                    let row_r = &mut bottom[k + 1..n];
-                    for (x, &u) in row_r.iter_mut().zip(row_k) {
-                        *x -= f * u;
-                    }
-                }
-            }
-        }
-        Self {
-            n,
-            m: n,
-            lu: a,
-            swaps,
-            invertible,
-        }
     }
 
     /// Solves `M x = b` in place; false (and `b` left undefined) when `M` is singular
@@ -268,7 +220,7 @@ mod tests {
         let a = (0..n * n)
             .map(|k| c1 * j[(k / n, k % n)] + if k / n == k % n { c0 } else { 0.0 })
             .collect();
-        DenseLu::factor(n, a)
+        DenseLu::factor(n, n, a).expect("the full elimination refuses no pivot")
     }
 
     #[test]
