@@ -70,6 +70,13 @@ pub unsafe extern "C" fn vvl_standalone_new(
     let mut sets = sets;
     sets.push("load.model=\"table\"".to_string());
     match load_scene(Path::new(&path), &sets) {
+        Ok(scene) if scene.setup.advance_when_held => {
+            eprintln!(
+                "error: {}: control.advance_when_held: the stand-alone model for a peer solver runs the fixed schedule; set it false",
+                path
+            );
+            std::ptr::null_mut()
+        }
         Ok(scene) => {
             let circuit = Circuit::new(scene.setup.circuit.clone(), 2);
             let Some(load) = scene.table else {

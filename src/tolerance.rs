@@ -69,10 +69,14 @@ pub fn every_switch_modes(initial: &str) -> Option<[&'static str; 6]> {
 /// [`every_switch_modes`] from the scene's initial mode, first run once
 /// [`NOMINAL_SPACING_S`] apart at the scene's (and `sets`') values, then each given
 /// [`WINDOW_FACTOR`] × its nominal response (at least [`MIN_WINDOW_S`], rounded up to
-/// [`WINDOW_ROUNDING_S`]) before the next command. Returns the overrides
-/// (`control.schedule`, `sim.t_end_s`) that set it. A sample slower than twice the
-/// nominal response does not reach that lock before the next command: it counts as a
-/// failing switch, as a switch beyond the scene's own spacing would.
+/// [`WINDOW_ROUNDING_S`]) before the next command, and each command (and the end)
+/// advanced to where the switch before has held its lock through a valve event
+/// (`control.advance_when_held`, [`crate::coupling::CommandClock`]). Returns the
+/// overrides (`control.schedule`, `control.advance_when_held`, `sim.t_end_s`) that set
+/// it. A sample slower than twice the nominal response does not reach that lock before
+/// the next command: it counts as a failing switch, as a switch beyond the scene's own
+/// spacing would; a sample that arrives spends no simulated time in a lock it already
+/// holds.
 pub fn every_switch_schedule(path: &std::path::Path, sets: &[String]) -> Result<Vec<String>> {
     let base = load_scene(path, sets)?;
     let initial = base.value["control"]["initial_mode"]
@@ -95,12 +99,15 @@ pub fn every_switch_schedule(path: &std::path::Path, sets: &[String]) -> Result<
             format!("sim.t_end_s={}", times[6]),
         ]
     };
+    // The nominal run sizes the windows on the fixed spacing, whatever the scene says.
+    let fixed = "control.advance_when_held=false".to_string();
     let round = |t: f64| (t * 1e6).round() / 1e6;
     let nominal: Vec<f64> = (0..=6)
         .map(|k| round(FIRST_COMMAND_S + NOMINAL_SPACING_S * k as f64))
         .collect();
     let mut all = sets.to_vec();
     all.extend(schedule(&nominal));
+    all.push(fixed);
     let summary = run_summary(path, &all)?;
     let mut times = vec![FIRST_COMMAND_S];
     for (k, w) in summary.switches.iter().enumerate().take(6) {
@@ -120,7 +127,9 @@ pub fn every_switch_schedule(path: &std::path::Path, sets: &[String]) -> Result<
             times.len() - 1
         )));
     }
-    Ok(schedule(&times))
+    let mut overrides = schedule(&times);
+    overrides.push("control.advance_when_held=true".to_string());
+    Ok(overrides)
 }
 
 /// Relative standard deviation of the clearances.

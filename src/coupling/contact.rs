@@ -24,7 +24,8 @@
 //!    on the output grid the self-lock state from the poses;
 //! 7. **row** — on the output grid (or when the run stops) the output [`Sample`] and
 //!    the [`MechanismRow`], their limits (chamber pressures, swing) and the events since
-//!    the previous row ([`EventDetector`]).
+//!    the previous row ([`EventDetector`]); the row tells the [`CommandClock`] whether
+//!    the switch before holds its lock (`control.advance_when_held`).
 //!
 //! The run stops with a [`Divergence`] when the actuator's integrator fails (no row
 //! then), or a limit is broken (the row that broke it is kept); everything up to that
@@ -34,10 +35,11 @@
 use std::sync::Arc;
 use std::time::Instant;
 
+use super::commands::{CommandClock, REST_SWING_SPEED_RAD_S, rest};
 use super::quiet::valve_stays_closed;
 use super::run::{
-    Divergence, Event, EventDetector, EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup,
-    Sample, VALVE_OPEN_M, diagnose_integrator, limits,
+    Command, Divergence, Event, EventDetector, EventKind, LoadModel, PhaseSeconds, RunOutput,
+    RunSetup, Sample, VALVE_OPEN_M, diagnose_integrator, limits,
 };
 use crate::geometry::{Outline, SupportMap};
 use crate::hydraulics::{Actuator, CircuitOutput, Mode};
@@ -71,7 +73,7 @@ pub struct StepOutcome {
 /// too stiffly for a longer step (trapped oil behind the closed check valve, the
 /// hydraulic damping): measured on the reference, a quiet step during the switches
 /// moved the middle → high response by 11 % and made the check valve chatter.
-pub const QUIET_SWING_SPEED_RAD_S: f64 = 0.05;
+pub const QUIET_SWING_SPEED_RAD_S: f64 = REST_SWING_SPEED_RAD_S;
 
 /// The coupled model's state.
 pub struct Coupled<'a> {
@@ -81,7 +83,8 @@ pub struct Coupled<'a> {
     /// The hydraulic actuator.
     pub actuator: Actuator,
     mode: Mode,
-    next_command: usize,
+    /// The commands and the end, as given.
+    clock: CommandClock,
     /// Fine steps (`mechanism.step_s`) taken.
     steps: usize,
     per_row: usize,
@@ -138,7 +141,7 @@ impl<'a> Coupled<'a> {
             mech,
             actuator,
             mode: setup.initial_mode,
-            next_command: 0,
+            clock: CommandClock::new(setup, &setup.schedule),
             steps: 0,
             per_row,
             n_steps,
@@ -161,9 +164,15 @@ impl<'a> Coupled<'a> {
         self.mech.t
     }
 
-    /// Whether every fine step of the run is done.
+    /// Whether every fine step of the run is done, or the run ended early (its last
+    /// switch held, `control.advance_when_held`).
     pub fn finished(&self) -> bool {
-        self.steps >= self.n_steps
+        self.steps >= self.n_steps || self.clock.ended()
+    }
+
+    /// The mode commands at the times they were given, then those not reached.
+    pub fn commands(&self) -> &[Command] {
+        self.clock.commands()
     }
 
     /// Whether the sprag cam rests in the commanded mode's lock: the swing within its
@@ -172,6 +181,21 @@ impl<'a> Coupled<'a> {
         let (theta, omega) = self.mech.sprag_state();
         omega.abs() <= QUIET_SWING_SPEED_RAD_S
             && (theta - self.setup.target(self.mode)).abs() <= self.setup.response_band
+    }
+
+    /// Whether the valve stays closed over the next `q` fine steps: not separated, seated
+    /// at the last row, and closed over them by the contour ([`valve_stays_closed`]).
+    fn closed_over(&self, q: usize) -> bool {
+        if self.separated || self.previous.valve_lift > 0.1 * VALVE_OPEN_M {
+            return false;
+        }
+        let ms = self.mech.setup();
+        let dt = ms.rig.dt;
+        let t0 = self.steps as f64 * dt;
+        let t1 = (self.steps + q) as f64 * dt;
+        let psi = self.mech.lever_angle();
+        let pivot = ms.pivot_at(self.mech.retainer_h());
+        valve_stays_closed(ms, pivot, psi, t0, t1)
     }
 
     /// The next step's length in fine steps: the quiet step where it starts on its own
@@ -184,30 +208,19 @@ impl<'a> Coupled<'a> {
             return 1;
         }
         let dt = self.mech.setup().rig.dt;
-        let t0 = self.steps as f64 * dt;
         let t1 = (self.steps + q) as f64 * dt;
         let command_inside = self
-            .setup
-            .schedule
-            .get(self.next_command)
+            .clock
+            .next()
             .is_some_and(|c| c.t_s < t1 + COMMAND_TIME_TOLERANCE_S);
         if !self.steps.is_multiple_of(q)
             || self.steps + q > self.n_steps
             || command_inside
-            || self.separated
-            || self.previous.valve_lift > 0.1 * VALVE_OPEN_M
             || !self.at_rest_in_lock()
         {
             return 1;
         }
-        let ms = self.mech.setup();
-        let psi = self.mech.lever_angle();
-        let pivot = ms.pivot_at(self.mech.retainer_h());
-        if valve_stays_closed(ms, pivot, psi, t0, t1) {
-            q as u64
-        } else {
-            1
-        }
+        if self.closed_over(q) { q as u64 } else { 1 }
     }
 
     /// One mechanical step: the phases of the module docs, top to bottom.
@@ -226,9 +239,7 @@ impl<'a> Coupled<'a> {
         let dt = self.mech.world.integration_parameters.dt;
 
         // 1. controls
-        while let Some(c) = self.setup.schedule.get(self.next_command)
-            && c.t_s <= t + COMMAND_TIME_TOLERANCE_S
-        {
+        while let Some(c) = self.clock.take_due(t, COMMAND_TIME_TOLERANCE_S) {
             self.events.push(Event {
                 t_s: c.t_s,
                 kind: EventKind::ModeCommand {
@@ -238,7 +249,6 @@ impl<'a> Coupled<'a> {
             });
             self.actuator.command(c.mode);
             self.mode = c.mode;
-            self.next_command += 1;
         }
         lap(&mut self.times.controls);
 
@@ -314,6 +324,7 @@ impl<'a> Coupled<'a> {
         if stop.is_none() {
             self.detector
                 .observe(self.setup, &self.previous, &s, &mut self.events);
+            self.clock.observe(s.t, rest(self.setup, &s), s.valve_open);
         }
         self.previous = s;
         lap(&mut self.times.row);
@@ -496,6 +507,7 @@ pub fn run_contact(
     Ok(RunOutput {
         samples,
         events,
+        commands: model.commands().to_vec(),
         stats: model.actuator.stats,
         volume: model
             .actuator

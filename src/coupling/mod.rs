@@ -3,9 +3,12 @@
 //! ([`run()`]), the actuator coupled to
 //! the rapier mechanism with the contact load ([`run_contact`]), and the summaries.
 //!
+//! When the commands come and the run ends: [`CommandClock`].
+//!
 //! Nothing here knows about scene files or outputs: a run is a function of a validated
 //! [`RunSetup`] (and [`crate::mechanism::MechanismSetup`]).
 
+mod commands;
 mod contact;
 mod mechanism_summary;
 mod quiet;
@@ -14,6 +17,10 @@ mod standalone;
 mod summary;
 mod table_load;
 
+pub use commands::{
+    COMMAND_SNAP_ABSOLUTE_S, COMMAND_SNAP_RELATIVE, CommandClock, REST_SWING_SPEED_RAD_S, Rest,
+    rest, snap_command,
+};
 pub use contact::{COMMAND_TIME_TOLERANCE_S, Coupled, StepOutcome, run_contact};
 pub use mechanism_summary::{
     LiftLevels, LoadAuditReport, MechanismReport, NEAR_FACET_PATCH_TOLERANCES, ValveEvent,
@@ -28,10 +35,7 @@ pub use run::{
     EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD, Sample,
     VALVE_OPEN_M, diagnose_integrator, grid_time, limits,
 };
-pub use standalone::{
-    COMMAND_SNAP_ABSOLUTE_S, COMMAND_SNAP_RELATIVE, OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA,
-    run, snap_command,
-};
+pub use standalone::{OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA, run};
 pub use summary::{
     ChamberPressures, InputHash, IntegratorReport, ProfileVerdict, Provenance, Summary, SwitchId,
     SwitchReport, Verdict, summarise, summarise_mechanism,

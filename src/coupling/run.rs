@@ -81,6 +81,10 @@ pub struct RunSetup {
     pub initial_swing: f64,
     /// Mode commands, in time order.
     pub schedule: Vec<Command>,
+    /// `control.advance_when_held`: each command after the first, and the end, as soon
+    /// as the switch before has held its lock through a valve event
+    /// ([`super::CommandClock`]).
+    pub advance_when_held: bool,
     /// End time (s).
     pub t_end: f64,
     /// Output step (s).
@@ -421,6 +425,9 @@ pub struct RunOutput {
     pub samples: Vec<Sample>,
     /// Events in time order.
     pub events: Vec<Event>,
+    /// The mode commands at the times they were given (with
+    /// `control.advance_when_held` some earlier than scheduled), then those not reached.
+    pub commands: Vec<Command>,
     /// Integrator statistics.
     pub stats: Stats,
     /// Oil volume balance at the end.

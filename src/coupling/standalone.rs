@@ -12,6 +12,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::commands::{CommandClock, rest, snap_command};
 use super::run::{
     Command, Event, EventDetector, EventKind, LoadModel, RunOutput, RunSetup, Sample,
     diagnose_integrator, limits,
@@ -27,34 +28,6 @@ pub const THETA: usize = 0;
 pub const OMEGA: usize = 1;
 /// Typical magnitude of θ' for the error norm (rad/s).
 pub const OMEGA_SCALE_RAD_S: f64 = 10.0;
-
-/// A command closer than this fraction of the output step to an output-grid point is
-/// moved onto the point (see [`snap_command`]).
-pub const COMMAND_SNAP_RELATIVE: f64 = 1e-9;
-
-/// A command closer than this to an output-grid point is moved onto it whatever the
-/// output step (s): a thousand times the integrator's smallest step (1e-14 s), so that
-/// no step between a grid point and a command is one the integrator cannot take.
-pub const COMMAND_SNAP_ABSOLUTE_S: f64 = 1e-11;
-
-/// The time at which a command at `t_s` takes effect on the output grid `k·dt` (clipped
-/// at `t_end`): the grid point itself when `t_s` is within `max(1e-9·dt, 1e-11 s, 8 ulp)`
-/// of it — a command "at 1.2 s" written as 1.2000000000000002 acts at the 1.2 s row,
-/// with no step over the rounding error — and `t_s` otherwise, which is then at least
-/// that far from every grid point.
-pub fn snap_command(t_s: f64, dt: f64, t_end: f64) -> f64 {
-    let k = (t_s / dt).round();
-    let grid = (k * dt).min(t_end);
-    let tol = (COMMAND_SNAP_RELATIVE * dt)
-        .max(COMMAND_SNAP_ABSOLUTE_S)
-        .max(8.0 * f64::EPSILON * t_s.abs());
-    if (t_s - grid).abs() <= tol {
-        // The same expression as the loop's grid time, so the two are equal bit for bit.
-        ((k as usize) as f64 * dt).min(t_end)
-    } else {
-        t_s
-    }
-}
 
 /// The ODE system of a stand-alone run: `[θ, θ', circuit states…]`.
 pub struct Standalone<'a> {
@@ -150,7 +123,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
     let mut events = Vec::new();
     let mut detector = EventDetector::new(setup);
     let mut divergence = None;
-    let (mut t, mut k, mut next_cmd) = (0.0, 0usize, 0usize);
+    let (mut t, mut k) = (0.0, 0usize);
     let mut interrupted = false;
     let dt = setup.output_step;
     let schedule: Vec<Command> = setup
@@ -161,9 +134,10 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             mode: c.mode,
         })
         .collect();
-    while t < setup.t_end {
+    let mut clock = CommandClock::new(setup, &schedule);
+    while t < setup.t_end && !clock.ended() {
         let t_grid = ((k + 1) as f64 * dt).min(setup.t_end);
-        let t_cmd = schedule.get(next_cmd).map_or(f64::INFINITY, |c| c.t_s);
+        let t_cmd = clock.next().map_or(f64::INFINITY, |c| c.t_s);
         let t_next = t_grid.min(t_cmd);
         if t_next <= t {
             // A command at the time reached (snapped onto the grid point, or several
@@ -178,8 +152,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             }
             t = t_next;
         }
-        while schedule.get(next_cmd).is_some_and(|c| c.t_s <= t) {
-            let c = schedule[next_cmd];
+        while let Some(c) = clock.take_due(t, 0.0) {
             events.push(Event {
                 t_s: c.t_s,
                 kind: EventKind::ModeCommand {
@@ -190,7 +163,6 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             mode = c.mode;
             sys.spool_target = mode.spool();
             ws.invalidate();
-            next_cmd += 1;
         }
         if t >= t_grid {
             k += 1;
@@ -203,6 +175,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             if let Some(p) = samples.last() {
                 detector.observe(setup, p, &s, &mut events);
             }
+            clock.observe(t, rest(setup, &s), s.valve_open);
             samples.push(s);
             if !progress(t) {
                 interrupted = true;
@@ -219,6 +192,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
     RunOutput {
         samples,
         events,
+        commands: clock.commands().to_vec(),
         stats,
         volume: circuit.volume_balance(y.as_slice()),
         divergence,

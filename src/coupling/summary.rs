@@ -265,12 +265,14 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
     let t_reached = s.last().map_or(0.0, |x| x.t);
     let mut switches = Vec::new();
     let mut from = setup.initial_mode;
-    for (i, c) in setup.schedule.iter().enumerate() {
+    // The commands as they were given: with `control.advance_when_held` a switch's
+    // window ends where the next command came, not where it was scheduled.
+    for (i, c) in out.commands.iter().enumerate() {
         if c.t_s > t_reached {
             break;
         }
-        let end = setup
-            .schedule
+        let end = out
+            .commands
             .get(i + 1)
             .map_or(setup.t_end, |n| n.t_s)
             .min(t_reached);
@@ -427,7 +429,14 @@ fn switch(
     SwitchReport {
         from,
         to: to.name(),
-        t_command_s: t0,
+        // On the output grid (as an advanced command is), the decimal it stands for.
+        t_command_s: if ((t0 / setup.output_step).round() * setup.output_step - t0).abs()
+            <= 1e-9 * setup.output_step
+        {
+            grid_time(t0, setup.output_step)
+        } else {
+            t0
+        },
         response_s: response.map(|r| grid_time(r, setup.output_step)),
         reached,
         at_target_when_commanded: at_target,

@@ -1,5 +1,6 @@
-//! The scene's `control` section: the initial mode and swing, and the schedule of mode
-//! commands.
+//! The scene's `control` section: the initial mode and swing, the schedule of mode
+//! commands, and whether the commands come as soon as the switch before has held its
+//! lock (`advance_when_held`, [`crate::coupling::CommandClock`]).
 
 use serde::Deserialize;
 
@@ -16,6 +17,8 @@ pub(super) struct RawControl {
     #[serde(default)]
     initial_swing_deg: Option<f64>,
     schedule: Vec<RawCommand>,
+    #[serde(default)]
+    advance_when_held: bool,
 }
 
 #[derive(Debug, Deserialize, schemars::JsonSchema)]
@@ -33,6 +36,8 @@ pub(super) struct Control {
     pub initial_swing: f64,
     /// Mode commands, in time order.
     pub schedule: Vec<Command>,
+    /// `control.advance_when_held` (default false).
+    pub advance_when_held: bool,
 }
 
 pub(super) fn build(v: &Validator, c: &RawControl, g: &Geometry) -> Result<Control> {
@@ -61,5 +66,6 @@ pub(super) fn build(v: &Validator, c: &RawControl, g: &Geometry) -> Result<Contr
         initial_mode: c.initial_mode,
         initial_swing,
         schedule,
+        advance_when_held: c.advance_when_held,
     })
 }

@@ -235,3 +235,114 @@ fn a_tolerance_study_varies_the_profile_as_the_scene_overrides_it() {
         rep["parameters"]
     );
 }
+
+/// The summary of the reference scene with `sets` (and the test's own overrides).
+fn summary(sets: &[String]) -> vvl::coupling::Summary {
+    vvl::run::run_summary(&crate::common::repo().join("scenes/reference.json"), sets).unwrap()
+}
+
+fn with(sets: &[String], more: &[&str]) -> Vec<String> {
+    let mut all = sets.to_vec();
+    all.extend(more.iter().map(|s| s.to_string()));
+    all
+}
+
+#[test]
+fn the_advanced_every_switch_schedule_gives_the_fixed_windows_figures_in_a_shorter_run() {
+    // Contact load, friction: the study's schedule, with the advance and without.
+    let path = crate::common::repo().join("scenes/reference.json");
+    let sets = vvl::tolerance::every_switch_schedule(&path, &[]).unwrap();
+    assert!(
+        sets.iter().any(|s| s == "control.advance_when_held=true"),
+        "{sets:?}"
+    );
+    let advanced = summary(&sets);
+    let fixed = summary(&with(&sets, &["control.advance_when_held=false"]));
+    assert_eq!(advanced.status, "completed");
+    assert_eq!(advanced.switches.len(), 6);
+    assert_eq!(fixed.switches.len(), 6);
+    for (a, f) in advanced.switches.iter().zip(&fixed.switches) {
+        let name = format!("{} → {}", a.from, a.to);
+        assert!(a.reached && f.reached, "{name}");
+        let (ra, rf) = (a.response_s.unwrap(), f.response_s.unwrap());
+        assert!(
+            (ra - rf).abs() <= 0.01 * rf,
+            "{name}: response {ra} vs {rf} s"
+        );
+        let (la, lf) = (a.lift_held_mm.unwrap(), f.lift_held_mm.unwrap());
+        assert!(
+            (la - lf).abs() <= 0.01 * lf,
+            "{name}: lift held {la} vs {lf} mm"
+        );
+        assert!(a.t_command_s <= f.t_command_s + 1e-12, "{name}");
+    }
+    let margin = |s: &vvl::coupling::Summary| {
+        s.mechanism
+            .as_ref()
+            .and_then(vvl::coupling::MechanismReport::min_held_lock_margin_mm)
+            .unwrap()
+    };
+    let (ma, mf) = (margin(&advanced), margin(&fixed));
+    assert!((ma - mf).abs() <= 0.01 * mf, "lock margin {ma} vs {mf} mm");
+    // Each lock is held through a whole valve event before the next command.
+    let events = &advanced.mechanism.as_ref().unwrap().valve_events;
+    for (k, w) in advanced.switches.iter().enumerate() {
+        let next = advanced
+            .switches
+            .get(k + 1)
+            .map_or(advanced.t_end_s, |n| n.t_command_s);
+        let arrived = w.t_command_s + w.response_s.unwrap();
+        assert!(
+            events
+                .iter()
+                .any(|e| e.t_open_s >= arrived && e.t_close_s <= next && e.at_lock),
+            "{} → {}: no valve event held between {arrived} and {next} s",
+            w.from,
+            w.to
+        );
+    }
+    assert!(
+        advanced.t_end_s < 0.8 * fixed.t_end_s,
+        "{} s advanced, {} s fixed",
+        advanced.t_end_s,
+        fixed.t_end_s
+    );
+}
+
+#[test]
+fn the_advance_moves_only_a_command_whose_switch_has_arrived() {
+    // Table load: the low → middle switch (0.3 s at 0.2 MPa) within a 1.2 s window
+    // arrives and moves the next command and the end forward; within a 0.2 s window it
+    // does not arrive, fails as without the advance, and the next command keeps its time.
+    let run = |t2: f64, t_end: f64, advance: bool| {
+        summary(&[
+            "load.model=\"table\"".into(),
+            format!(
+                "control.schedule=[{{\"t_s\":0.1,\"mode\":\"middle\"}},{{\"t_s\":{t2},\"mode\":\"high\"}}]"
+            ),
+            format!("sim.t_end_s={t_end}"),
+            format!("control.advance_when_held={advance}"),
+        ])
+    };
+    let (a, f) = (run(1.3, 2.5, true), run(1.3, 2.5, false));
+    assert!(a.switches.iter().all(|w| w.reached), "{:?}", a.switches);
+    let t2 = a.switches[1].t_command_s;
+    assert!(t2 < 0.6, "the second command at {t2} s");
+    assert!(a.t_end_s < t2 + 0.6 && a.t_end_s < 2.5, "{}", a.t_end_s);
+    for (x, y) in a.switches.iter().zip(&f.switches) {
+        let (rx, ry) = (x.response_s.unwrap(), y.response_s.unwrap());
+        assert!((rx - ry).abs() <= 0.01 * ry, "{rx} vs {ry} s");
+    }
+    // The commands' events carry the times they came.
+    let commands: Vec<f64> = a
+        .events
+        .iter()
+        .filter(|e| e.kind.name() == "mode_command")
+        .map(|e| e.t_s)
+        .collect();
+    assert_eq!(commands, [0.1, t2]);
+    let (a, f) = (run(0.3, 0.5, true), run(0.3, 0.5, false));
+    assert!(!a.switches[0].reached && !f.switches[0].reached);
+    assert_eq!(a.switches[1].t_command_s, 0.3);
+    assert_eq!(a.switches, f.switches);
+}
