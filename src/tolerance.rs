@@ -21,10 +21,22 @@
 //! vary).
 //!
 //! **Figures**: percentiles p1, p50, p99 (linear between order statistics) of each
-//! switch's response (over the samples where it arrived) and of the smallest lock
-//! margin held in a valve event; the fraction of samples failing each switch (not
-//! reached) and the verdict; Pearson's correlation of each varied parameter with the
-//! failure (0/1, when some fail) and with each response.
+//! switch's response (over the samples where it arrived), of the smallest lock margin
+//! held in a valve event and of each lock's (over the samples where it held one); the
+//! fraction of samples failing each switch (not reached), the middle lock
+//! (`lock_middle_held`: the swing reached it, but in none of its valve events there was
+//! the cam self-locked on every row — held by friction or the hydraulics alone,
+//! [`crate::coupling::MechanismReport::self_locked`]), the verdict, and any of these
+//! (`failure`); Pearson's correlation of each varied parameter with the failure (0/1,
+//! when some fail) and with each response. **Only the middle lock is a run criterion**:
+//! at the high and low locks the actuator, pressurised towards that end, presses the
+//! cam onto its end stop, so a facet whose flush angle a tolerance puts inside the swing
+//! touches the retainer at one edge there — in a 1 000-sample study of the reference
+//! (every-switch, seed 1) the high lock never locked in the run in 59 % of the samples
+//! and the low lock in 75 %, the cam at its stop, the lift held — while it would lock a
+//! few hundredths of a degree away; whether each sample's profile locks there is the profile check's
+//! question, which every sample passes before it runs. Their margins, where they
+//! locked, are figures.
 
 use serde::Serialize;
 
@@ -159,8 +171,37 @@ pub struct Sample {
     pub responses: Vec<Option<f64>>,
     /// The smallest lock margin held through a valve event (mm), contact load.
     pub min_lock_margin_mm: Option<f64>,
+    /// Per lock ([`LOCKS`]): the smallest margin (mm) over its valve events locked
+    /// throughout; None without one.
+    pub lock_margins_mm: [Option<f64>; 3],
+    /// Whether the middle lock self-locked through a valve event
+    /// ([`crate::coupling::MechanismReport::self_locked`]); None when no event was at it
+    /// (table load, the lock not visited, or its switch not arrived).
+    pub middle_lock_held: Option<bool>,
     /// The error of a refused or diverged sample.
     pub error: Option<String>,
+}
+
+/// The locks, in the order of [`Sample::lock_margins_mm`] and the report's lock figures.
+pub const LOCKS: [&str; 3] = ["high", "middle", "low"];
+
+impl Sample {
+    /// Figure `k` of the report's percentiles: each switch's response, then the
+    /// smallest held lock margin, then each lock's ([`LOCKS`]); None where it has none.
+    pub fn figure(&self, k: usize) -> Option<f64> {
+        let n = self.responses.len();
+        match k {
+            k if k < n => self.responses[k],
+            k if k == n => self.min_lock_margin_mm,
+            k => self.lock_margins_mm.get(k - n - 1).copied().flatten(),
+        }
+    }
+
+    /// Whether the sample fails a criterion of the study: its verdict, or a middle lock
+    /// that never self-locked through a valve event.
+    pub fn fails(&self) -> bool {
+        !self.pass || self.middle_lock_held == Some(false)
+    }
 }
 
 /// Percentiles of a figure.
@@ -469,6 +510,8 @@ pub fn tolerance(
             pass: false,
             responses: vec![None; switches.len()],
             min_lock_margin_mm: None,
+            lock_margins_mm: [None; 3],
+            middle_lock_held: None,
             error: None,
         };
         match run_summary(path, &all) {
@@ -478,10 +521,11 @@ pub fn tolerance(
                 for (k, w) in sum.switches.iter().enumerate().take(switches.len()) {
                     s.responses[k] = w.response_s.filter(|_| w.reached);
                 }
-                s.min_lock_margin_mm = sum
-                    .mechanism
-                    .as_ref()
-                    .and_then(crate::coupling::MechanismReport::min_held_lock_margin_mm);
+                if let Some(m) = &sum.mechanism {
+                    s.min_lock_margin_mm = m.min_held_lock_margin_mm();
+                    s.lock_margins_mm = LOCKS.map(|l| m.min_held_lock_margin_mm_at(l));
+                    s.middle_lock_held = m.self_locked("middle");
+                }
             }
             Err(e) if e.is_bad_input() => s.error = Some(e.to_string()),
             Err(e) => return Err(e),
@@ -494,25 +538,15 @@ pub fn tolerance(
     })
     .into_iter()
     .collect::<Result<Vec<_>>>()?;
-    // Percentiles.
-    let mut figures: Vec<(String, Vec<Option<f64>>)> = switches
+    // Percentiles of each figure (`Sample::figure`'s order).
+    let mut names: Vec<String> = switches.iter().map(|n| format!("{n}_response_s")).collect();
+    names.push("min_lock_margin_mm".into());
+    names.extend(LOCKS.iter().map(|l| format!("lock_{l}_margin_mm")));
+    let percentiles = names
         .iter()
         .enumerate()
         .map(|(k, name)| {
-            (
-                format!("{name}_response_s"),
-                runs.iter().map(|r| r.responses[k]).collect(),
-            )
-        })
-        .collect();
-    figures.push((
-        "min_lock_margin_mm".into(),
-        runs.iter().map(|r| r.min_lock_margin_mm).collect(),
-    ));
-    let percentiles = figures
-        .iter()
-        .map(|(name, v)| {
-            let mut s: Vec<f64> = v.iter().flatten().copied().collect();
+            let mut s: Vec<f64> = runs.iter().filter_map(|r| r.figure(k)).collect();
             s.sort_by(f64::total_cmp);
             Percentiles {
                 name: name.clone(),
@@ -533,12 +567,27 @@ pub fn tolerance(
         })
         .collect();
     failures.push(Failures {
+        name: "lock_middle_held".into(),
+        fraction: runs
+            .iter()
+            .filter(|r| r.middle_lock_held == Some(false))
+            .count() as f64
+            / n,
+    });
+    failures.push(Failures {
         name: "verdict".into(),
         fraction: runs.iter().filter(|r| !r.pass).count() as f64 / n,
     });
+    failures.push(Failures {
+        name: "failure".into(),
+        fraction: runs.iter().filter(|r| r.fails()).count() as f64 / n,
+    });
     // Correlations: with failure, and with each response.
     let mut correlations = Vec::new();
-    let fail: Vec<f64> = runs.iter().map(|r| f64::from(u8::from(!r.pass))).collect();
+    let fail: Vec<f64> = runs
+        .iter()
+        .map(|r| f64::from(u8::from(r.fails())))
+        .collect();
     let mut block = |with: &str, y: &[f64], rows: &[usize]| {
         let mut c: Vec<Correlation> = parameters
             .iter()

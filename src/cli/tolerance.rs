@@ -95,7 +95,7 @@ fn markdown(r: &ToleranceReport, scene: &str) -> String {
     for f in &r.failures {
         s += &format!("| `{}` | {:.1} % |\n", f.name, 100.0 * f.fraction);
     }
-    s += "\nMost correlated parameters (Pearson's r; `failure` is 1 for a sample whose verdict fails):\n\n| with | parameter | r |\n|---|---|---|\n";
+    s += "\nMost correlated parameters (Pearson's r; `failure` is 1 for a sample whose verdict fails or whose middle lock never self-locked through a valve event):\n\n| with | parameter | r |\n|---|---|---|\n";
     let mut shown: std::collections::BTreeMap<&str, usize> = std::collections::BTreeMap::new();
     for c in &r.correlations {
         let n = shown.entry(c.with.as_str()).or_default();
@@ -150,15 +150,7 @@ pub fn run(a: ToleranceArgs) -> anyhow::Result<u8> {
         .enumerate()
         .map(|(k, p)| Histogram {
             title: p.name.replace('_', " "),
-            values: if k + 1 == report.percentiles.len() {
-                report
-                    .runs
-                    .iter()
-                    .filter_map(|r| r.min_lock_margin_mm)
-                    .collect()
-            } else {
-                report.runs.iter().filter_map(|r| r.responses[k]).collect()
-            },
+            values: report.runs.iter().filter_map(|r| r.figure(k)).collect(),
         })
         .collect();
     // The correlations with failure when some samples fail, else with the slowest

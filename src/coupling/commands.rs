@@ -6,12 +6,19 @@
 //! commanded mode's lock, `|θ − θ_target| ≤ band` (what the summary's response and a
 //! valve event's `at_lock` ask); **at rest**: in the lock and slower than
 //! [`REST_SWING_SPEED_RAD_S`], `|θ'| ≤ ω_rest` (the test the coupled run's quiet step
-//! asks too). **Held**: a row at rest with the valve closed, then rows in the lock with
-//! the valve open, then the first row in the lock with the valve closed again: the cam
-//! has carried a whole valve event in its lock, so the switch's response, its held lift
-//! and the lock margins of that event are all in the run. (Through the event the swing
-//! speed is not asked: the loaded cam trembles in its lock at up to a few °/s with the
-//! contact load.) A row out of the lock starts the wait over.
+//! asks too), or on the end stop of an end lock. **Held**: a row at rest with the valve closed, then rows in the lock with
+//! the valve open — at the middle lock with the contact load also self-locked on each of
+//! them (the row's lock state: flush on a facet, the foot of the perpendicular inside
+//! the patch, [`locked_rest`]; at an end lock the actuator presses the cam onto its
+//! stop, see [`crate::coupling::MechanismReport::self_locked`]) — then the first row in
+//! the lock with the valve closed again: the
+//! cam has carried a whole valve event in its lock, so the switch's response, its held
+//! lift and a valve event `locked_throughout` with its lock margin are all in the run
+//! (the first event after a switch arrives often finds the cam within the band but not
+//! yet flush). Through the event the swing speed is not asked: the loaded cam trembles
+//! in its lock at up to a few °/s with the contact load. A row out of the lock starts
+//! the wait over; so does, with the contact load, an open row not self-locked, so a lock
+//! that never self-locks keeps the schedule's times.
 //!
 //! With the advance, when the switch before a command is held at `t_h`, the command
 //! moves earlier by the most whole camshaft revolutions `T = 4π/ω_crank` (one valve
@@ -200,18 +207,31 @@ pub enum Rest {
     Out,
     /// Within the band.
     InLock,
-    /// Within the band and slower than [`REST_SWING_SPEED_RAD_S`].
+    /// Within the band and slower than [`REST_SWING_SPEED_RAD_S`], or on the end stop
+    /// of an end lock ([`RunSetup::on_end_stop`]: pressed onto the stop the cam trembles
+    /// at up to ~2 rad/s for a row without leaving it by 0.01°).
     AtRest,
+}
+
+/// A contact run's [`Rest`] of a row: `rest` as [`rest`] gives it, but [`Rest::Out`]
+/// when the valve is open and the row is not held (`locked`: self-locked; the caller
+/// passes true at an end lock).
+pub fn locked_rest(rest: Rest, valve_open: bool, locked: bool) -> Rest {
+    if valve_open && !locked {
+        Rest::Out
+    } else {
+        rest
+    }
 }
 
 /// Where the row `s` stands against its commanded mode's lock.
 pub fn rest(setup: &RunSetup, s: &Sample) -> Rest {
     if (s.theta - setup.target(s.mode)).abs() > setup.response_band {
         Rest::Out
-    } else if s.omega.abs() > REST_SWING_SPEED_RAD_S {
-        Rest::InLock
-    } else {
+    } else if s.omega.abs() <= REST_SWING_SPEED_RAD_S || setup.on_end_stop(s.mode, s.theta) {
         Rest::AtRest
+    } else {
+        Rest::InLock
     }
 }
 

@@ -35,7 +35,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::commands::{CommandClock, REST_SWING_SPEED_RAD_S, rest};
+use super::commands::{CommandClock, REST_SWING_SPEED_RAD_S, locked_rest, rest};
 use super::quiet::valve_stays_closed;
 use super::run::{
     Command, Divergence, Event, EventDetector, EventKind, LoadModel, PhaseSeconds, RunOutput,
@@ -324,7 +324,11 @@ impl<'a> Coupled<'a> {
         if stop.is_none() {
             self.detector
                 .observe(self.setup, &self.previous, &s, &mut self.events);
-            self.clock.observe(s.t, rest(self.setup, &s), s.valve_open);
+            // The middle lock must self-lock; at an end lock the actuator presses the cam
+            // onto its stop (`MechanismReport::self_locked`).
+            let locked = s.mode != Mode::Middle || row.lock.as_ref().is_some_and(|l| l.locked);
+            let at = locked_rest(rest(self.setup, &s), s.valve_open, locked);
+            self.clock.observe(s.t, at, s.valve_open);
         }
         self.previous = s;
         lap(&mut self.times.row);

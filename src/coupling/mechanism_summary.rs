@@ -120,6 +120,35 @@ impl MechanismReport {
             .reduce(f64::min)
     }
 
+    /// Whether the lock of `mode` (`high`, `middle`, `low`) self-locked through a valve
+    /// event: one of its events at the lock (within the response band throughout) was
+    /// locked on every row. None when no event of the mode was at the lock (the lock not
+    /// visited, or its switch not arrived: the switches' figures count that). At the
+    /// middle lock this is the lock's test; at an end lock the actuator, pressurised
+    /// towards that end in that mode, presses the cam onto its stop, so a facet whose
+    /// flush angle lies a tolerance inside the swing touches the retainer at one edge
+    /// there and is not locked in the run although it would lock a few hundredths of a
+    /// degree away — whether it does is the profile check's question.
+    pub fn self_locked(&self, mode: &str) -> Option<bool> {
+        let mut at = self
+            .valve_events
+            .iter()
+            .filter(|e| e.mode == mode && e.at_lock)
+            .peekable();
+        at.peek()?;
+        Some(at.any(|e| e.locked_throughout))
+    }
+
+    /// The smallest lock margin (mm) over the valve events of `mode` locked throughout;
+    /// None without one.
+    pub fn min_held_lock_margin_mm_at(&self, mode: &str) -> Option<f64> {
+        self.valve_events
+            .iter()
+            .filter(|e| e.mode == mode && e.locked_throughout)
+            .filter_map(|e| e.min_lock_margin_mm)
+            .reduce(f64::min)
+    }
+
     /// The largest retainer load on the sprag cam over the valve events (N).
     pub fn peak_sprag_load_n(&self) -> Option<f64> {
         self.valve_events
@@ -280,4 +309,69 @@ pub fn mechanism_report(
             low: levels[2] * 1e3,
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn event(mode: &'static str, at_lock: bool, locked: bool) -> ValveEvent {
+        ValveEvent {
+            t_open_s: 0.0,
+            t_close_s: 0.01,
+            mode,
+            swing_at_open_deg: 0.0,
+            swing_at_close_deg: 0.0,
+            peak_lift_mm: 6.0,
+            level_mm: 6.0,
+            lift_error_percent: 0.0,
+            at_lock,
+            locked_throughout: locked,
+            min_lock_margin_mm: Some(if locked { 1.0 } else { -1.0 }),
+            peak_sprag_load_n: 100.0,
+            peak_sprag_torque_nm: 0.1,
+            work_on_cam_mj: 0.0,
+            work_on_retainer_mj: 0.0,
+        }
+    }
+
+    fn report(events: Vec<ValveEvent>) -> MechanismReport {
+        MechanismReport {
+            valve_events: events,
+            valve_separations: 0,
+            load_audit: LoadAuditReport {
+                rows: 0,
+                contact_vs_geometric_rms_percent: None,
+                power_rows: 0,
+                power_vs_contact_rms_percent: None,
+                power_balance_events_rms_percent: None,
+            },
+            peak_penetration_um: Default::default(),
+            levels_mm: LiftLevels {
+                high: 6.0,
+                middle: 3.5,
+                low: 1.5,
+            },
+        }
+    }
+
+    #[test]
+    fn a_lock_self_locks_when_one_event_at_it_is_locked_throughout() {
+        let r = report(vec![
+            // The middle lock: at the lock twice, never locked.
+            event("middle", false, false),
+            event("middle", true, false),
+            event("middle", true, false),
+            // The high lock: one event not yet flush, then one locked.
+            event("high", true, false),
+            event("high", true, true),
+            // Not at the lock: no verdict.
+            event("low", false, false),
+        ]);
+        assert_eq!(r.self_locked("middle"), Some(false));
+        assert_eq!(r.self_locked("high"), Some(true));
+        assert_eq!(r.self_locked("low"), None);
+        assert_eq!(r.min_held_lock_margin_mm_at("high"), Some(1.0));
+        assert_eq!(r.min_held_lock_margin_mm_at("middle"), None);
+    }
 }

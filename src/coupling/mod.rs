@@ -19,7 +19,7 @@ mod table_load;
 
 pub use commands::{
     COMMAND_SNAP_ABSOLUTE_S, COMMAND_SNAP_RELATIVE, CommandClock, REST_SWING_SPEED_RAD_S, Rest,
-    rest, snap_command,
+    locked_rest, rest, snap_command,
 };
 pub use contact::{COMMAND_TIME_TOLERANCE_S, Coupled, StepOutcome, run_contact};
 pub use mechanism_summary::{
@@ -31,9 +31,9 @@ pub use quiet::{
     valve_stays_closed,
 };
 pub use run::{
-    CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, Event, EventDetector, EventField,
-    EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD, Sample,
-    VALVE_OPEN_M, diagnose_integrator, grid_time, limits,
+    CHECK_VALVE_OPEN_FRACTION, Command, Crank, Divergence, END_STOP_REST_RAD, Event, EventDetector,
+    EventField, EventKind, LoadModel, PhaseSeconds, RunOutput, RunSetup, SWING_STOP_ALLOWANCE_RAD,
+    Sample, VALVE_OPEN_M, diagnose_integrator, grid_time, limits,
 };
 pub use standalone::{OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA, run};
 pub use summary::{

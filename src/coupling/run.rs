@@ -104,7 +104,20 @@ impl RunSetup {
     pub fn target(&self, mode: Mode) -> f64 {
         self.targets[mode.index()]
     }
+
+    /// Whether the swing `theta` rests on the end stop of an end lock `mode` (high at
+    /// θ_min, low at θ_max, the locks' angles): within [`END_STOP_REST_RAD`] of it.
+    /// There the stop holds the cam whether or not its facet lies flush on the retainer:
+    /// a facet tilted by its tolerance turns the cam by that tilt at most, onto the flush
+    /// facet, or presses it onto the stop.
+    pub fn on_end_stop(&self, mode: Mode, theta: f64) -> bool {
+        mode != Mode::Middle && (theta - self.target(mode)).abs() <= END_STOP_REST_RAD
+    }
 }
+
+/// How close to its end stop the swing counts as resting on it (rad): 0.01°, ten times
+/// the stop's compliance under the valve train's load (measured: 1e-4–4e-6° at 0.2 N·m).
+pub const END_STOP_REST_RAD: f64 = 0.01 * std::f64::consts::PI / 180.0;
 
 /// One output row (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]

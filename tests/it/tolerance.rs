@@ -120,6 +120,29 @@ fn a_tolerance_study_is_reproducible_and_reports_percentiles_failures_and_correl
         .unwrap();
     let frac = verdict["fraction"].as_f64().unwrap();
     assert!(frac > 0.0 && frac < 1.0, "{verdict}");
+    let fraction = |name: &str| {
+        marginal["failures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == name)
+            .unwrap_or_else(|| panic!("no criterion {name}"))["fraction"]
+            .as_f64()
+            .unwrap()
+    };
+    // The middle lock is a criterion and each lock's margin a figure; the table load has
+    // no lock state, so the lock does not fail there and every failure is the verdict's.
+    assert_eq!(fraction("lock_middle_held"), 0.0);
+    for l in ["high", "middle", "low"] {
+        let p = marginal["percentiles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["name"] == format!("lock_{l}_margin_mm"))
+            .unwrap();
+        assert_eq!(p["n"], 0, "{p}");
+    }
+    assert_eq!(fraction("failure"), frac);
     let fail_corr: Vec<&serde_json::Value> = marginal["correlations"]
         .as_array()
         .unwrap()
@@ -345,4 +368,65 @@ fn the_advance_moves_only_a_command_whose_switch_has_arrived() {
     assert!(!a.switches[0].reached && !f.switches[0].reached);
     assert_eq!(a.switches[1].t_command_s, 0.3);
     assert_eq!(a.switches, f.switches);
+}
+
+#[test]
+fn an_end_lock_pressed_onto_its_stop_does_not_fail_the_study_and_moves_the_next_command() {
+    // A sample of a 1 000-sample study of the reference (seed 1, every-switch schedule):
+    // its facets and form error within their tolerances tilt the end locks' facets by
+    // more than the 2 µm that counts as flush, so with the actuator pressing the cam onto
+    // the low and high stops the retainer touches those facets at one edge and the run
+    // never shows them locked; the middle lock self-locks. It is not a failure of the
+    // study (the profile check answers for the end locks), and the advance moves the
+    // commands after the end locks too.
+    let sets: Vec<String> = [
+        "sprag_profile.form_error=[{\"lobes\":2,\"cos_mm\":0.0,\"sin_mm\":0.0},{\"lobes\":3,\"cos_mm\":0.0,\"sin_mm\":0.0}]",
+        "control.schedule=[{\"mode\":\"middle\",\"t_s\":0.1},{\"mode\":\"high\",\"t_s\":0.75},{\"mode\":\"middle\",\"t_s\":1.3},{\"mode\":\"low\",\"t_s\":1.65},{\"mode\":\"high\",\"t_s\":1.95},{\"mode\":\"low\",\"t_s\":2.9}]",
+        "sim.t_end_s=3.5",
+        "control.advance_when_held=true",
+        "hydraulics.clearance_axial_um=49.53312625041787",
+        "hydraulics.clearance_radial_um=50.73054158878452",
+        "hydraulics.supply_pressure_mpa_g=0.21013293762482405",
+        "hydraulics.oil_temperature_c=87.33924787867711",
+        "mechanism.friction.cam_intermediate=0.10370552861345116",
+        "mechanism.friction.intermediate_tappet=0.09827003227725772",
+        "mechanism.friction.retainer_sprag=0.11981775689388584",
+        "mechanism.friction.slide_guide=0.11318357594989706",
+        "mechanism.friction.valve_seat=0.07731892864272533",
+        "sprag_profile.facets.0.distance_mm=12.004535371210478",
+        "sprag_profile.facets.0.normal_deg=179.99815943275235",
+        "sprag_profile.facets.1.distance_mm=6.987442556428359",
+        "sprag_profile.facets.1.normal_deg=255.0130388095149",
+        "sprag_profile.facets.2.distance_mm=7.000490896131512",
+        "sprag_profile.facets.2.normal_deg=344.9038578236357",
+        "sprag_profile.facets.3.distance_mm=7.996552714740081",
+        "sprag_profile.facets.3.normal_deg=74.94706339392467",
+        "sprag_profile.facets.4.distance_mm=10.006522401318392",
+        "sprag_profile.facets.4.normal_deg=127.41808165074578",
+        "sprag_profile.form_error.0.cos_mm=0.002348769287164733",
+        "sprag_profile.form_error.0.sin_mm=-0.001250338441583544",
+        "sprag_profile.form_error.1.cos_mm=0.004172228631425494",
+        "sprag_profile.form_error.1.sin_mm=0.00259674899414083",
+    ]
+    .map(String::from)
+    .to_vec();
+    let s = summary(&sets);
+    assert!(s.verdict.pass, "{}", s.verdict.text);
+    let m = s.mechanism.as_ref().unwrap();
+    assert_eq!(m.self_locked("middle"), Some(true));
+    assert_eq!(m.self_locked("low"), Some(false));
+    assert_eq!(m.self_locked("high"), Some(false));
+    assert!(m.min_held_lock_margin_mm_at("middle").unwrap() > 1.0);
+    assert_eq!(m.min_held_lock_margin_mm_at("low"), None);
+    // The lift is held at the end locks all the same: each event at the lock within
+    // 0.2 % of its level.
+    for e in m
+        .valve_events
+        .iter()
+        .filter(|e| e.at_lock && e.mode != "middle")
+    {
+        assert!(e.lift_error_percent.abs() < 0.2, "{e:?}");
+    }
+    let t: Vec<f64> = s.switches.iter().map(|w| w.t_command_s).collect();
+    assert!(t[1] < 0.75 && t[2] < 1.3 && t[4] < 1.95, "{t:?}");
 }
