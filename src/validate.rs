@@ -8,13 +8,16 @@
 //! 2. **switching** (with a scene) — the scene's schedule with its load model at the
 //!    scene's supply pressure and at the paper's minimum supply, 0.1 MPa gauge (when the
 //!    scene's is higher): every commanded switch reaches its lock and the run completes
-//!    (the run's verdict);
+//!    (the run's verdict), and with the contact load the middle lock self-locks through
+//!    a valve event when the swing reaches it
+//!    ([`crate::coupling::MechanismReport::self_locked`]; at the end locks the actuator
+//!    presses the cam onto its stop, the geometry criteria answer for them);
 //! 3. **tolerance** (with a scene, `samples` > 0) — the schedule at the scene's supply
 //!    over Monte Carlo samples of what manufacturing and operation vary, the same
 //!    parameters as `vvl tolerance` ([`crate::tolerance::study_draws`]: both leakage
 //!    clearances, the supply pressure, the oil temperature, every friction
 //!    coefficient, the facets of a facet-form profile and the form error of a JSON
-//!    profile); every sample's switches reach their locks. The draws are the sweep's
+//!    profile); every sample passes as the switching criterion asks. The draws are the sweep's
 //!    ([`crate::sweep`]): a function of the seed and the sample.
 //!
 //! A profile that fails the geometry is not run (its runs would be refused): the
@@ -103,6 +106,18 @@ impl ValidateReport {
 /// reached; its verdict line.
 fn schedule(path: &std::path::Path, sets: &[String]) -> Result<(bool, String)> {
     let s = run_summary(path, sets)?;
+    // With the contact load the middle lock must self-lock in a valve event (the end
+    // locks' cam is pressed onto its stop: `MechanismReport::self_locked`).
+    let middle = s.mechanism.as_ref().and_then(|m| m.self_locked("middle"));
+    if middle == Some(false) {
+        return Ok((
+            false,
+            format!(
+                "{}; the middle lock never self-locked through a valve event (held by friction or the hydraulics alone)",
+                s.verdict.text
+            ),
+        ));
+    }
     Ok((s.verdict.pass, s.verdict.text))
 }
 
