@@ -6,19 +6,19 @@
 //! commanded mode's lock, `|θ − θ_target| ≤ band` (what the summary's response and a
 //! valve event's `at_lock` ask); **at rest**: in the lock and slower than
 //! [`REST_SWING_SPEED_RAD_S`], `|θ'| ≤ ω_rest` (the test the coupled run's quiet step
-//! asks too), or on the end stop of an end lock. **Held**: a row at rest with the valve closed, then rows in the lock with
-//! the valve open — at the middle lock with the contact load also self-locked on each of
-//! them (the row's lock state: flush on a facet, the foot of the perpendicular inside
-//! the patch, [`locked_rest`]; at an end lock the actuator presses the cam onto its
-//! stop, see [`crate::coupling::MechanismReport::self_locked`]) — then the first row in
-//! the lock with the valve closed again: the
-//! cam has carried a whole valve event in its lock, so the switch's response, its held
-//! lift and a valve event `locked_throughout` with its lock margin are all in the run
-//! (the first event after a switch arrives often finds the cam within the band but not
-//! yet flush). Through the event the swing speed is not asked: the loaded cam trembles
-//! in its lock at up to a few °/s with the contact load. A row out of the lock starts
-//! the wait over; so does, with the contact load, an open row not self-locked, so a lock
-//! that never self-locks keeps the schedule's times.
+//! asks too), or on the end stop of an end lock. **Held**: a row at rest with the valve
+//! closed, then rows in the lock with the valve open — at the middle lock with the
+//! contact load also self-locked on each of them (the row's lock state: flush on a
+//! facet, the foot of the perpendicular inside the patch, [`locked_rest`]; at an end
+//! lock the actuator presses the cam onto its stop, see
+//! [`crate::coupling::MechanismReport::self_locked`]) — then the first row in the lock
+//! with the valve closed again: the cam has carried a whole valve event in its lock, so
+//! the switch's response, its held lift and a valve event `locked_throughout` with its
+//! lock margin are all in the run (the first event after a switch arrives often finds
+//! the cam within the band but not yet flush). Through the event the swing speed is not
+//! asked: the loaded cam trembles in its lock at up to a few °/s with the contact load.
+//! A row out of the lock starts the wait over; so does, with the contact load, an open
+//! row not self-locked, so a lock that never self-locks keeps the schedule's times.
 //!
 //! With the advance, when the switch before a command is held at `t_h`, the command
 //! moves earlier by the most whole camshaft revolutions `T = 4π/ω_crank` (one valve
@@ -36,6 +36,7 @@
 //! --schedule every-switch`).
 
 use super::run::{Command, RunSetup, Sample};
+use crate::hydraulics::Mode;
 
 /// A command closer than this fraction of the output step to an output-grid point is
 /// moved onto the point (see [`snap_command`]).
@@ -213,11 +214,13 @@ pub enum Rest {
     AtRest,
 }
 
-/// A contact run's [`Rest`] of a row: `rest` as [`rest`] gives it, but [`Rest::Out`]
-/// when the valve is open and the row is not held (`locked`: self-locked; the caller
-/// passes true at an end lock).
-pub fn locked_rest(rest: Rest, valve_open: bool, locked: bool) -> Rest {
-    if valve_open && !locked {
+/// A contact run's [`Rest`] of the row `s`: `rest` as [`rest`] gives it, but
+/// [`Rest::Out`] at the middle lock when the valve is open and the row's lock state is
+/// not self-locked (`self_locked`). At an end lock the actuator presses the cam onto its
+/// stop, so its lock state is not asked
+/// ([`crate::coupling::MechanismReport::self_locked`]).
+pub fn locked_rest(rest: Rest, s: &Sample, self_locked: bool) -> Rest {
+    if s.valve_open && s.mode == Mode::Middle && !self_locked {
         Rest::Out
     } else {
         rest
@@ -238,7 +241,6 @@ pub fn rest(setup: &RunSetup, s: &Sample) -> Rest {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hydraulics::Mode;
 
     /// Commands at 0.1 and 1.0 s, the end at 2 s, a camshaft revolution of 0.1 s.
     fn clock(advance: bool) -> CommandClock {

@@ -324,10 +324,8 @@ impl<'a> Coupled<'a> {
         if stop.is_none() {
             self.detector
                 .observe(self.setup, &self.previous, &s, &mut self.events);
-            // The middle lock must self-lock; at an end lock the actuator presses the cam
-            // onto its stop (`MechanismReport::self_locked`).
-            let locked = s.mode != Mode::Middle || row.lock.as_ref().is_some_and(|l| l.locked);
-            let at = locked_rest(rest(self.setup, &s), s.valve_open, locked);
+            let locked = row.lock.as_ref().is_some_and(|l| l.locked);
+            let at = locked_rest(rest(self.setup, &s), &s, locked);
             self.clock.observe(s.t, at, s.valve_open);
         }
         self.previous = s;

@@ -106,10 +106,10 @@ impl RunSetup {
     }
 
     /// Whether the swing `theta` rests on the end stop of an end lock `mode` (high at
-    /// θ_min, low at θ_max, the locks' angles): within [`END_STOP_REST_RAD`] of it.
-    /// There the stop holds the cam whether or not its facet lies flush on the retainer:
-    /// a facet tilted by its tolerance turns the cam by that tilt at most, onto the flush
-    /// facet, or presses it onto the stop.
+    /// θ_min, low at θ_max, the locks' angles): within [`END_STOP_REST_RAD`] of it. The
+    /// actuator presses the cam onto that stop in that mode, where it trembles between
+    /// rows without leaving it, so the command clock counts it at rest there
+    /// ([`super::rest`]).
     pub fn on_end_stop(&self, mode: Mode, theta: f64) -> bool {
         mode != Mode::Middle && (theta - self.target(mode)).abs() <= END_STOP_REST_RAD
     }

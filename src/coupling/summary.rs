@@ -431,7 +431,7 @@ fn switch(
         to: to.name(),
         // On the output grid (as an advanced command is), the decimal it stands for.
         t_command_s: if ((t0 / setup.output_step).round() * setup.output_step - t0).abs()
-            <= 1e-9 * setup.output_step
+            <= super::commands::COMMAND_SNAP_RELATIVE * setup.output_step
         {
             grid_time(t0, setup.output_step)
         } else {
