@@ -62,6 +62,20 @@ fn flawed_profiles_fail_for_their_reason() {
         fails("flawed_narrow_middle_basin").contains(&"middle_basin_clearance_deg".to_string())
     );
     assert_eq!(fails("flawed_extra_lock"), ["other_locks_count"]);
+    // The reference design's profile with the same flaws, at its geometry (in its file).
+    assert_eq!(
+        fails("flawed_mechanism_middle_foot_outside"),
+        [
+            "lock_at_middle_offset_deg",
+            "margin_at_middle_mm",
+            "retainer_drop_min_mm",
+            "middle_basin_clearance_deg"
+        ]
+    );
+    assert_eq!(
+        fails("flawed_mechanism_narrow_middle_basin"),
+        ["margin_at_middle_mm", "middle_basin_clearance_deg"]
+    );
 }
 
 #[test]

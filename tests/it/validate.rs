@@ -90,6 +90,50 @@ fn each_flawed_profile_fails_for_its_reason() {
             "{profile}: fails {failed:?}, not {reason}"
         );
     }
+    // The reference design's profile with a flaw, validated in the reference design:
+    // exactly the criteria of its flaw fail (the rest of the geometry holds), and it is
+    // not run.
+    for (profile, reasons) in [
+        (
+            "flawed_mechanism_middle_foot_outside",
+            &[
+                "geometry.lock_at_middle_offset_deg",
+                "geometry.margin_at_middle_mm",
+                "geometry.retainer_drop_min_mm",
+                "geometry.middle_basin_clearance_deg",
+            ][..],
+        ),
+        (
+            "flawed_mechanism_narrow_middle_basin",
+            &[
+                "geometry.margin_at_middle_mm",
+                "geometry.middle_basin_clearance_deg",
+            ][..],
+        ),
+    ] {
+        let r = vvl([
+            "validate",
+            &format!("profiles/{profile}.json"),
+            "--scene",
+            "scenes/reference.json",
+            "--json",
+        ]);
+        assert_eq!(r.code, 1, "{profile}: {}", r.stderr);
+        let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+        let criteria = v["criteria"].as_array().unwrap();
+        let failed: Vec<&str> = criteria
+            .iter()
+            .filter(|c| c["ok"] == false)
+            .map(|c| c["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(failed, reasons, "{profile}");
+        let not_run: Vec<&str> = criteria
+            .iter()
+            .filter(|c| c["ok"].is_null())
+            .map(|c| c["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(not_run, ["switching", "tolerance"], "{profile}");
+    }
     // In the reference design the flawed geometry is not run, and says why.
     let r = vvl([
         "validate",
