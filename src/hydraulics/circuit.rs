@@ -114,8 +114,19 @@ impl Line {
 /// Litres per minute in one m³/s.
 pub const LPM_PER_M3_S: f64 = 60_000.0;
 
-/// Typical magnitude of a pressure state for the error norm (Pa).
-pub const PRESSURE_SCALE_PA: f64 = 1e5;
+/// Typical magnitude of a pressure state for the error norm (Pa): a pressure's absolute
+/// tolerance is `atol = rtol × 0.3 MPa`, 30 Pa at the reference's rtol 1e-4 (0.015 % of
+/// the 0.2 MPa supply). A numerical setting chosen by convergence, measured on the
+/// reference schedule (2026-12-20) against the same run at rtol 1e-6: with 0.1 MPa
+/// (10 Pa) the integrator resolved every 10–20 kPa transient that the sprag cam's
+/// micro-motion in its lock pumps into a drained chamber to 10 Pa; 0.3 MPa takes 21 %
+/// fewer integrator steps, 26 % fewer circuit evaluations and 36 % fewer LU
+/// factorisations, with the switch responses the same on the output grid and every
+/// chamber's peak pressure within 2 % of rtol 1e-6's (a2 0.304 against 0.309 MPa). 1 MPa
+/// (100 Pa) saved 33 % of the steps but under-resolved the pressure ringing in a2 at
+/// the high → middle switch's rebound: its peak came out 0.649 MPa, twice the converged
+/// 0.31 MPa.
+pub const PRESSURE_SCALE_PA: f64 = 3e5;
 /// Typical magnitude of a conduit flow state for the error norm (m³/s).
 pub const FLOW_SCALE_M3_S: f64 = 1e-5;
 
