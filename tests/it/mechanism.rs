@@ -299,6 +299,31 @@ fn coupled_response_converges_in_the_mechanical_step() {
     assert!((r1 - r2).abs() <= 0.02 * r2, "{r1} vs {r2}");
 }
 
+/// The chambers' peak pressures converge in the integration tolerance with the contact
+/// load: the reference to 2.7 s (through the high → middle switch, whose rebound at
+/// 2.61 s sets the pressure in a2 ringing) at rtol 1e-4 and 1e-5, every chamber's peak
+/// within 3 %. Measured 2026-12-20: a2 0.3040 against 0.3035 MPa, the others within
+/// 0.1 %. With the pressures' absolute tolerance at rtol × 1 MPa (100 Pa) a2's peak at
+/// rtol 1e-4 came out 0.649 MPa, twice the converged 0.31 — what this test guards
+/// (`hydraulics::PRESSURE_SCALE_PA`).
+#[test]
+fn the_chambers_peak_pressures_converge_in_the_tolerance_with_the_contact_load() {
+    let peaks = |rtol: &str| {
+        let scene = mechanism_scene(&["sim.t_end_s=2.7", &format!("sim.rtol={rtol}")]);
+        let out = run_scene(&scene, &mut |_| true).unwrap();
+        let p = summarise_scene(&scene, &out).peak_chamber_pressures_mpa_g;
+        [("a1", p.a1), ("a2", p.a2), ("b1", p.b1), ("b2", p.b2)]
+    };
+    let (coarse, fine) = (peaks("1e-4"), peaks("1e-5"));
+    eprintln!("peak chamber pressures (MPa) at rtol 1e-4: {coarse:?}, 1e-5: {fine:?}");
+    for ((name, a), (_, b)) in coarse.iter().zip(&fine) {
+        assert!(
+            (a - b).abs() <= 0.03 * b,
+            "{name}: {a} MPa at rtol 1e-4, {b} at 1e-5"
+        );
+    }
+}
+
 /// What the coupling step (`mechanism.step_s`: the hydraulics and rapier exchange θ, θ'
 /// and the torque once per step) does to a switch against the valve events' load, for
 /// a switch from low (low → middle) and one from middle (middle → high), against a
