@@ -8,7 +8,7 @@ use vvl::coupling::{RunOutput, Summary};
 use vvl::geometry::Vec2;
 use vvl::mechanism::{Mechanism, MechanismSetup, Pair};
 use vvl::record::run_csv;
-use vvl::run::{run_scene, summarise_scene};
+use vvl::run::{run_scene, run_summary, summarise_scene};
 use vvl::scene::{Scene, load_scene};
 
 use crate::common::repo;
@@ -16,6 +16,12 @@ use crate::common::repo;
 pub fn mechanism_scene(sets: &[&str]) -> Scene {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     load_scene(&repo().join("scenes/reference.json"), &sets).unwrap()
+}
+
+/// The summary of the reference scene run with the overrides `sets` (a study's run,
+/// `vvl::run::run_summary`).
+fn reference_summary(sets: &[String]) -> Summary {
+    run_summary(&repo().join("scenes/reference.json"), sets).unwrap()
 }
 
 /// The analytic valve motion with the pivot fixed at `pivot`: lift, and whether the
@@ -288,9 +294,7 @@ fn coupled_response_converges_in_the_mechanical_step() {
     // The first switch (low → middle, against the load) at the reference step and at
     // half of it.
     let response = |dt: &str| {
-        let scene = mechanism_scene(&["sim.t_end_s=0.6", &format!("mechanism.step_s={dt}")]);
-        let out = run_scene(&scene, &mut |_| true).unwrap();
-        summarise_scene(&scene, &out).switches[0]
+        reference_summary(&["sim.t_end_s=0.6".into(), format!("mechanism.step_s={dt}")]).switches[0]
             .response_s
             .unwrap()
     };
@@ -309,9 +313,8 @@ fn coupled_response_converges_in_the_mechanical_step() {
 #[test]
 fn the_chambers_peak_pressures_converge_in_the_tolerance_with_the_contact_load() {
     let peaks = |rtol: &str| {
-        let scene = mechanism_scene(&["sim.t_end_s=2.7", &format!("sim.rtol={rtol}")]);
-        let out = run_scene(&scene, &mut |_| true).unwrap();
-        let p = summarise_scene(&scene, &out).peak_chamber_pressures_mpa_g;
+        let p = reference_summary(&["sim.t_end_s=2.7".into(), format!("sim.rtol={rtol}")])
+            .peak_chamber_pressures_mpa_g;
         [("a1", p.a1), ("a2", p.a2), ("b1", p.b1), ("b2", p.b2)]
     };
     let (coarse, fine) = (peaks("1e-4"), peaks("1e-5"));
@@ -344,10 +347,7 @@ fn the_response_and_the_setback_converge_in_the_coupling_step() {
                 format!("control.schedule=[{{\"t_s\":0.1,\"mode\":\"{target}\"}}]"),
             ];
             sets.extend(numerics.iter().map(|s| s.to_string()));
-            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
-            let scene = mechanism_scene(&sets);
-            let out = run_scene(&scene, &mut |_| true).unwrap();
-            let w = summarise_scene(&scene, &out).switches[0].clone();
+            let w = reference_summary(&sets).switches[0].clone();
             (w.response_s.unwrap(), w.max_setback_deg)
         };
         let reference = run(&[]);

@@ -64,6 +64,18 @@ fn the_reference_profile_passes_in_the_reference_design() {
     assert!(page.contains("**PASS**"), "{page}");
 }
 
+/// The names of a report's criteria whose `ok` is `ok` (false: failed; null: not
+/// evaluated).
+fn criteria_with(v: &serde_json::Value, ok: serde_json::Value) -> Vec<&str> {
+    v["criteria"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["ok"] == ok)
+        .map(|c| c["name"].as_str().unwrap())
+        .collect()
+}
+
 #[test]
 fn each_flawed_profile_fails_for_its_reason() {
     for (profile, reason) in [
@@ -78,13 +90,7 @@ fn each_flawed_profile_fails_for_its_reason() {
         assert_eq!(r.code, 1, "{profile}: {}", r.stderr);
         let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
         assert_eq!(v["pass"], false);
-        let failed: Vec<&str> = v["criteria"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter(|c| c["ok"] == false)
-            .map(|c| c["name"].as_str().unwrap())
-            .collect();
+        let failed = criteria_with(&v, false.into());
         assert!(
             failed.contains(&reason),
             "{profile}: fails {failed:?}, not {reason}"
@@ -120,19 +126,12 @@ fn each_flawed_profile_fails_for_its_reason() {
         ]);
         assert_eq!(r.code, 1, "{profile}: {}", r.stderr);
         let v: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
-        let criteria = v["criteria"].as_array().unwrap();
-        let failed: Vec<&str> = criteria
-            .iter()
-            .filter(|c| c["ok"] == false)
-            .map(|c| c["name"].as_str().unwrap())
-            .collect();
-        assert_eq!(failed, reasons, "{profile}");
-        let not_run: Vec<&str> = criteria
-            .iter()
-            .filter(|c| c["ok"].is_null())
-            .map(|c| c["name"].as_str().unwrap())
-            .collect();
-        assert_eq!(not_run, ["switching", "tolerance"], "{profile}");
+        assert_eq!(criteria_with(&v, false.into()), reasons, "{profile}");
+        assert_eq!(
+            criteria_with(&v, serde_json::Value::Null),
+            ["switching", "tolerance"],
+            "{profile}"
+        );
     }
     // In the reference design the flawed geometry is not run, and says why.
     let r = vvl([
