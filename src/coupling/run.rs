@@ -97,6 +97,10 @@ pub struct RunSetup {
     pub max_pressure_pa: f64,
     /// Half-width of the band around the target that counts as reached (rad).
     pub response_band: f64,
+    /// `sim.dense_output`: the table-load run takes its rows from the integrator's dense
+    /// output ([`crate::hydraulics::DenseStep`]) instead of stopping at each
+    /// ([`super::standalone`]).
+    pub dense_output: bool,
 }
 
 impl RunSetup {

@@ -4,9 +4,16 @@
 //! One run is [`run`] of a validated [`RunSetup`] (from a scene): no global state,
 //! deterministic (the same setup gives bit-identical samples), cheap to start.
 //!
-//! The loop advances over the output grid `t_k = k·Δt_out`, stopping exactly at every
-//! mode command; the integrator keeps its step size between calls. After each interval
-//! it checks the limits (finite state, chamber pressures below `max_pressure`) and a
+//! The loop advances from one mode command to the next (and to the end), stopping
+//! exactly at each; the integrator keeps its step size between calls. The output rows
+//! on the grid `t_k = k·Δt_out` in between are taken from the integrator's dense output
+//! (`sim.dense_output`, default; [`crate::hydraulics::DenseStep`]: each accepted
+//! step's cubic Hermite interpolant, third order, exact at the step's ends), so the
+//! output step does not shorten the integrator's steps (measured on the reference
+//! with the table load: 43 649 steps against 67 321 stopping at every 0.25 ms row, the
+//! responses the same on the grid; docs/development.md). Without it, and always with `control.advance_when_held` (a row
+//! may move the next command to its own time, which the integrator must not have
+//! passed), it stops at every row. After each row it checks the limits (finite state, chamber pressures below `max_pressure`) and a
 //! violation ends the run with a [`Divergence`](super::Divergence) naming the quantity, where, and when;
 //! the samples up to that point are kept, so the outputs are complete.
 
@@ -19,7 +26,8 @@ use super::run::{
 };
 use super::table_load::TableLoad;
 use crate::hydraulics::{
-    Circuit, CircuitOutput, Mode, OdeSystem, RotorDynamics, Stats, Workspace, difference_jacobian,
+    Circuit, CircuitOutput, DenseStep, Mode, OdeSystem, RotorDynamics, Stats, Workspace,
+    difference_jacobian,
 };
 
 /// Index of the swing angle θ in the stand-alone state.
@@ -135,22 +143,74 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
         })
         .collect();
     let mut clock = CommandClock::new(setup, &schedule);
+    // With the advance a row may move the next command to its own time, so the
+    // integrator must not have stepped past it: it stops at every row then.
+    let dense = setup.dense_output && !setup.advance_when_held;
+    let mut y_row = DVector::zeros(sys.dim());
     while t < setup.t_end && !clock.ended() {
         let t_grid = ((k + 1) as f64 * dt).min(setup.t_end);
         let t_cmd = clock.next().map_or(f64::INFINITY, |c| c.t_s);
-        let t_next = t_grid.min(t_cmd);
+        let t_next = if dense {
+            setup.t_end.min(t_cmd)
+        } else {
+            t_grid.min(t_cmd)
+        };
         if t_next <= t {
             // A command at the time reached (snapped onto the grid point, or several
             // commands at one time): no step to take.
         } else {
-            if let Err(e) = setup
-                .integrator
-                .advance_with(&sys, t, &mut y, t_next, &mut h, &mut stats, &mut ws)
-            {
-                divergence = Some(diagnose_integrator(e, |index| state_name(&circuit, index)));
-                break;
+            // The rows strictly inside (t, t_next) from the integrator's dense output;
+            // the row at t_next itself is taken below, after the commands due then.
+            let mut observe = |step: &DenseStep<'_>| -> bool {
+                loop {
+                    let tg = ((k + 1) as f64 * dt).min(setup.t_end);
+                    if tg >= t_next || tg > step.t1 {
+                        return true;
+                    }
+                    step.at(tg, &mut y_row);
+                    k += 1;
+                    let s = sample(&sys, tg, &y_row, mode);
+                    if let Some(d) = limits(setup, &s) {
+                        samples.push(s);
+                        divergence = Some(d);
+                        return false;
+                    }
+                    if let Some(p) = samples.last() {
+                        detector.observe(setup, p, &s, &mut events);
+                    }
+                    clock.observe(tg, rest(setup, &s), s.valve_open);
+                    samples.push(s);
+                    if !progress(tg) {
+                        interrupted = true;
+                        return false;
+                    }
+                }
+            };
+            let advanced = if dense {
+                setup.integrator.advance_dense(
+                    &sys,
+                    t,
+                    &mut y,
+                    t_next,
+                    &mut h,
+                    &mut stats,
+                    &mut ws,
+                    &mut observe,
+                )
+            } else {
+                setup
+                    .integrator
+                    .advance_with(&sys, t, &mut y, t_next, &mut h, &mut stats, &mut ws)
+                    .map(|()| true)
+            };
+            match advanced {
+                Err(e) => {
+                    divergence = Some(diagnose_integrator(e, |index| state_name(&circuit, index)));
+                    break;
+                }
+                Ok(false) => break,
+                Ok(true) => t = t_next,
             }
-            t = t_next;
         }
         while let Some(c) = clock.take_due(t, 0.0) {
             events.push(Event {
@@ -164,7 +224,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             sys.spool_target = mode.spool();
             ws.invalidate();
         }
-        if t >= t_grid {
+        if t >= ((k + 1) as f64 * dt).min(setup.t_end) {
             k += 1;
             let s = sample(&sys, t, &y, mode);
             if let Some(d) = limits(setup, &s) {

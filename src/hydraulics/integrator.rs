@@ -26,6 +26,13 @@
 //! `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below
 //! 30 % is not taken, so that the LU can be reused).
 //!
+//! **Dense output** ([`Dirk::advance_dense`], [`DenseStep`]): between the ends of an
+//! accepted step the state is the cubic Hermite interpolant of `y₀, f(t₀, y₀), y₁,
+//! f(t₁, y₁)`. Both methods are stiffly accurate (`y₁` is the last stage, `c = 1`), so
+//! `f(t₁, y₁)` is the last stage's `K` and the next step's `f(t₀)`: the output costs
+//! one right-hand side per call. Its error `h⁴·max|y⁽⁴⁾|/384` is of higher order than
+//! the steps' own local error; a test holds it within a few times the tolerance.
+//!
 //! Why hand-written rather than a crate: the coupled model advances the hydraulics over
 //! one mechanical step at a time with θ and θ' frozen, thousands of times per simulated
 //! second; the solver must restart cheaply on every call, keep its step-size estimate
@@ -268,6 +275,8 @@ impl Workspace {
             raw: DVector::zeros(n),
             err: DVector::zeros(n),
             tol: vec![0.0; n],
+            y0: DVector::zeros(n),
+            f0: DVector::zeros(n),
             eta: 1.0,
             generation: 0,
         }
@@ -345,6 +354,9 @@ pub struct Workspace {
     raw: DVector<f64>,
     err: DVector<f64>,
     tol: Vec<f64>,
+    /// The dense output's state and derivative at the step's start ([`DenseStep`]).
+    y0: DVector<f64>,
+    f0: DVector<f64>,
     /// Newton's last estimated `η = θ/(1 − θ)` (contraction θ), for the first
     /// iteration's convergence test of the next stage.
     eta: f64,
@@ -536,11 +548,55 @@ impl Dirk {
         stats: &mut Stats,
         w: &mut Workspace,
     ) -> Result<(), IntegratorError> {
+        self.advance_observed(sys, t0, y, t_end, h, stats, w, None)
+            .map(|_| ())
+    }
+
+    /// [`Dirk::advance_with`] that hands every accepted step to `observe` as a
+    /// [`DenseStep`] (its cubic Hermite interpolant, module docs), so that a caller can
+    /// take its output between the integrator's own steps instead of stopping at each
+    /// output time. `observe` returns false to stop the advance after that step (then
+    /// `y` is the state at the step's end, `Ok(false)` is returned). One extra
+    /// right-hand side, `f(t₀, y)`, per call.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance_dense<S: OdeSystem>(
+        &self,
+        sys: &S,
+        t0: f64,
+        y: &mut DVector<f64>,
+        t_end: f64,
+        h: &mut f64,
+        stats: &mut Stats,
+        w: &mut Workspace,
+        observe: &mut dyn FnMut(&DenseStep<'_>) -> bool,
+    ) -> Result<bool, IntegratorError> {
+        self.advance_observed(sys, t0, y, t_end, h, stats, w, Some(observe))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn advance_observed<S: OdeSystem>(
+        &self,
+        sys: &S,
+        t0: f64,
+        y: &mut DVector<f64>,
+        t_end: f64,
+        h: &mut f64,
+        stats: &mut Stats,
+        w: &mut Workspace,
+        mut observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
+    ) -> Result<bool, IntegratorError> {
         let mut t = t0;
-        let expo = -1.0 / f64::from(self.method.tableau().embedded_order + 1);
+        let tab = self.method.tableau();
+        let expo = -1.0 / f64::from(tab.embedded_order + 1);
         let span = t_end - t0;
         if span <= 0.0 {
-            return Ok(());
+            return Ok(true);
+        }
+        if observe.is_some() {
+            // f at the first step's start; later steps start where the last one ended,
+            // whose last stage derivative is f there (stiffly accurate).
+            sys.rhs(t0, y, &mut w.f0);
+            stats.rhs_evals += 1;
         }
         let mut hh = h.max(self.h_min).min(span);
         while t < t_end {
@@ -563,6 +619,10 @@ impl Dirk {
                     if let Some(index) = w.y1.iter().position(|v| !v.is_finite()) {
                         return Err(IntegratorError::NonFinite { t: t + step, index });
                     }
+                    let t_start = t;
+                    if observe.is_some() {
+                        w.y0.copy_from(y);
+                    }
                     y.copy_from(&w.y1);
                     t = if last { t_end } else { t + step };
                     stats.steps += 1;
@@ -580,6 +640,22 @@ impl Dirk {
                     };
                     if !last || fac < 1.0 {
                         hh = step * fac;
+                    }
+                    if let Some(obs) = observe.as_mut() {
+                        let f1 = &w.ks[tab.b.len() - 1];
+                        let go_on = obs(&DenseStep {
+                            t0: t_start,
+                            t1: t,
+                            y0: &w.y0,
+                            f0: &w.f0,
+                            y1: y,
+                            f1,
+                        });
+                        w.f0.copy_from(f1);
+                        if !go_on {
+                            *h = hh;
+                            return Ok(false);
+                        }
                     }
                 }
                 Some(err) => {
@@ -604,7 +680,47 @@ impl Dirk {
             }
         }
         *h = hh;
-        Ok(())
+        Ok(true)
+    }
+}
+
+/// One accepted step of [`Dirk::advance_dense`]: its ends and the state and its
+/// derivative there. Both methods are stiffly accurate (`y₁` is the last stage, whose
+/// `K` is `f(t₁, y₁)` to Newton's tolerance), so the derivatives cost nothing.
+#[derive(Debug, Clone, Copy)]
+pub struct DenseStep<'a> {
+    /// Start of the step (s).
+    pub t0: f64,
+    /// End of the step (s).
+    pub t1: f64,
+    /// State at `t0`.
+    pub y0: &'a DVector<f64>,
+    /// `f(t0, y0)`.
+    pub f0: &'a DVector<f64>,
+    /// State at `t1`.
+    pub y1: &'a DVector<f64>,
+    /// `f(t1, y1)`.
+    pub f1: &'a DVector<f64>,
+}
+
+impl DenseStep<'_> {
+    /// The state at `t` (within the step) into `out`: the cubic Hermite interpolant
+    /// `y(s) = (2s³ − 3s² + 1)·y₀ + (s³ − 2s² + s)·h·f₀ + (3s² − 2s³)·y₁ + (s³ − s²)·h·f₁`,
+    /// `s = (t − t₀)/h`, third order (its error `h⁴·y⁽⁴⁾/384` at most, below the
+    /// methods' local error `O(h³)`); exactly `y₁` at `t₁`.
+    pub fn at(&self, t: f64, out: &mut DVector<f64>) {
+        let h = self.t1 - self.t0;
+        if t >= self.t1 || h <= 0.0 {
+            out.copy_from(self.y1);
+            return;
+        }
+        let s = ((t - self.t0) / h).max(0.0);
+        let (s2, s3) = (s * s, s * s * s);
+        let (a0, b0) = (2.0 * s3 - 3.0 * s2 + 1.0, (s3 - 2.0 * s2 + s) * h);
+        let (a1, b1) = (3.0 * s2 - 2.0 * s3, (s3 - s2) * h);
+        for k in 0..out.len() {
+            out[k] = a0 * self.y0[k] + b0 * self.f0[k] + a1 * self.y1[k] + b1 * self.f1[k];
+        }
     }
 }
 
@@ -650,6 +766,102 @@ mod tests {
 
     fn observed_orders(errs: &[f64]) -> Vec<f64> {
         errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+    }
+
+    #[test]
+    fn both_methods_are_stiffly_accurate() {
+        // The dense output takes f(t₁, y₁) from the last stage: y₁ must be that stage.
+        for m in [Method::Sdirk2, Method::Esdirk3] {
+            let tab = m.tableau();
+            assert_eq!(tab.c.last(), Some(&1.0), "{m:?}");
+            assert_eq!(tab.a.last().copied(), Some(tab.b), "{m:?}");
+        }
+    }
+
+    #[test]
+    fn the_dense_advance_takes_the_same_steps_and_interpolates_to_the_tolerance() {
+        // The harmonic oscillator from (1, 0) to t = 10 in one call: the dense advance
+        // ends bit for bit where advance_with does (the observer changes no step), its
+        // steps join end to end, and the interpolant between them is within a few
+        // times the tolerance of the exact (cos t, −sin t) — as the steps' ends are.
+        for m in [Method::Sdirk2, Method::Esdirk3] {
+            let s = Dirk {
+                rtol: 1e-5,
+                atol: 1e-5,
+                ..method(m)
+            };
+            let (mut y_a, mut h_a, mut st_a) =
+                (DVector::from_vec(vec![1.0, 0.0]), 1e-3, Stats::default());
+            s.advance(&Osc, 0.0, &mut y_a, 10.0, &mut h_a, &mut st_a)
+                .unwrap();
+            let mut y = DVector::from_vec(vec![1.0, 0.0]);
+            let (mut h, mut st) = (1e-3, Stats::default());
+            let mut w = Workspace::new(2);
+            let (mut t_last, mut steps) = (0.0, 0u64);
+            let (mut worst_mid, mut worst_end): (f64, f64) = (0.0, 0.0);
+            let mut out = DVector::zeros(2);
+            let mut observe = |d: &DenseStep<'_>| -> bool {
+                assert_eq!(d.t0, t_last, "{m:?}: the steps join");
+                t_last = d.t1;
+                steps += 1;
+                for f in [0.25, 0.5, 0.75] {
+                    let t = d.t0 + f * (d.t1 - d.t0);
+                    d.at(t, &mut out);
+                    worst_mid =
+                        worst_mid.max((out[0] - t.cos()).abs().max((out[1] + t.sin()).abs()));
+                }
+                d.at(d.t1, &mut out);
+                assert_eq!(&out, d.y1, "{m:?}: exact at the step's end");
+                worst_end = worst_end.max((out[0] - d.t1.cos()).abs());
+                true
+            };
+            let done = s
+                .advance_dense(
+                    &Osc,
+                    0.0,
+                    &mut y,
+                    10.0,
+                    &mut h,
+                    &mut st,
+                    &mut w,
+                    &mut observe,
+                )
+                .unwrap();
+            assert!(done);
+            assert_eq!(y, y_a, "{m:?}: the same end state");
+            assert_eq!(steps, st_a.steps, "{m:?}");
+            assert_eq!(st.rhs_evals, st_a.rhs_evals + 1, "{m:?}: one f(t₀) more");
+            assert!(
+                worst_mid < 3.0 * worst_end.max(1e-5),
+                "{m:?}: interpolant {worst_mid:e} against the steps' ends {worst_end:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_dense_advance_stops_when_asked() {
+        let s = method(Method::Sdirk2);
+        let mut y = DVector::from_vec(vec![1.0, 0.0]);
+        let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
+        let mut seen = 0;
+        let mut observe = |_: &DenseStep<'_>| -> bool {
+            seen += 1;
+            seen < 3
+        };
+        let done = s
+            .advance_dense(
+                &Osc,
+                0.0,
+                &mut y,
+                10.0,
+                &mut h,
+                &mut st,
+                &mut w,
+                &mut observe,
+            )
+            .unwrap();
+        assert!(!done);
+        assert_eq!((seen, st.steps), (3, 3));
     }
 
     #[test]

@@ -39,7 +39,7 @@ pub use conduit::Conduit;
 pub use dense_lu::DenseLu;
 pub use fluid::Fluid;
 pub use integrator::{
-    Dirk, IntegratorError, Method, OdeSystem, Stats, Workspace, difference_jacobian,
+    DenseStep, Dirk, IntegratorError, Method, OdeSystem, Stats, Workspace, difference_jacobian,
 };
 pub use leakage::gap_flow;
 pub use orifice::Orifice;

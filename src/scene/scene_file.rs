@@ -354,6 +354,7 @@ fn build(v: &Validator, raw: &RawScene, profile: &Profile) -> Result<(RunSetup, 
         initial_step: sim.initial_step,
         max_pressure_pa: sim.max_pressure_pa,
         response_band: sim.response_band,
+        dense_output: sim.dense_output,
     };
     Ok((setup, chk))
 }

@@ -25,6 +25,11 @@ pub(super) struct RawSim {
     /// (optional, default false; the summary then says so).
     #[serde(default)]
     allow_invalid_profile: bool,
+    /// The table-load run takes its output rows from the integrator's dense output
+    /// (optional, default true); false stops the integrator at every row
+    /// (`coupling::standalone`). With `control.advance_when_held` it always stops there.
+    #[serde(default)]
+    dense_output: Option<bool>,
     /// Most mechanical steps the run may take (optional, default 1e7; `work` module).
     #[serde(default)]
     max_steps: Option<f64>,
@@ -64,6 +69,8 @@ pub(super) struct Sim {
     pub response_band: f64,
     /// Run an invalid profile anyway.
     pub allow_invalid_profile: bool,
+    /// `sim.dense_output`.
+    pub dense_output: bool,
 }
 
 /// Validates the section; `supply_pa`: the supply pressure, below the runaway limit.
@@ -101,5 +108,6 @@ pub(super) fn build(v: &Validator, s: &RawSim, supply_pa: f64) -> Result<Sim> {
         max_pressure_pa: pmax,
         response_band: band.to_radians(),
         allow_invalid_profile: s.allow_invalid_profile,
+        dense_output: s.dense_output.unwrap_or(true),
     })
 }

@@ -359,6 +359,41 @@ fn reference_scene_converges_in_tolerance_and_output_step() {
     );
 }
 
+#[test]
+fn the_dense_output_gives_the_rows_of_stopping_at_each_row() {
+    // The table run's rows from the integrator's dense output (the default) against the
+    // same run stopping the integrator at every 0.25 ms row (`sim.dense_output=false`):
+    // the swing on every row within 0.5 % of its range (as the tolerance test above),
+    // each switch's response within 1 % or one output step, the peak pressure within
+    // 2 %, the oil volume still conserved — in fewer integrator steps.
+    let (sc, a, sa) = simulate(&[]);
+    let (_, b, sb) = simulate(&["sim.dense_output=false"]);
+    assert_eq!(a.samples.len(), b.samples.len());
+    let d = max_diff_on_common_times(&swing(&a), &swing(&b));
+    assert!(d < 0.005 * 105.0, "swing differs by {d}°");
+    let dt = sc.setup.output_step;
+    assert_eq!(sa.switches.len(), sb.switches.len());
+    for (x, y) in sa.switches.iter().zip(&sb.switches) {
+        assert_eq!(x.reached, y.reached, "{} → {}", x.from, x.to);
+        let (rx, ry) = (x.response_s.unwrap(), y.response_s.unwrap());
+        assert!(
+            (rx - ry).abs() <= (0.01 * ry).max(dt + 1e-12),
+            "{} → {}: {rx} s dense, {ry} s stopping at each row",
+            x.from,
+            x.to
+        );
+    }
+    let (pa, pb) = (sa.peak_pressure_mpa_g, sb.peak_pressure_mpa_g);
+    assert!((pa - pb).abs() < 0.02 * pb, "peak {pa} vs {pb} MPa");
+    assert!(sa.volume_residual_relative < 1e-9);
+    assert!(
+        a.stats.steps < b.stats.steps,
+        "{} steps dense, {} stopping at each row",
+        a.stats.steps,
+        b.stats.steps
+    );
+}
+
 /// The newest modification time of the library's sources under `dir` (the binary's
 /// `src/cli` and `src/main.rs` are not in the library and do not relink it).
 fn newest_source(dir: &Path) -> std::time::SystemTime {

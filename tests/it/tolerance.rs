@@ -337,9 +337,12 @@ fn the_advance_moves_only_a_command_whose_switch_has_arrived() {
     // Table load: the low → middle switch (0.3 s at 0.2 MPa) within a 1.2 s window
     // arrives and moves the next command and the end forward; within a 0.2 s window it
     // does not arrive, fails as without the advance, and the next command keeps its time.
+    // Both stop the integrator at every row (with the advance the table run always
+    // does), so that a command the advance leaves alone leaves the runs bit-identical.
     let run = |t2: f64, t_end: f64, advance: bool| {
         summary(&[
             "load.model=\"table\"".into(),
+            "sim.dense_output=false".into(),
             format!(
                 "control.schedule=[{{\"t_s\":0.1,\"mode\":\"middle\"}},{{\"t_s\":{t2},\"mode\":\"high\"}}]"
             ),
