@@ -21,7 +21,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::commands::{CommandClock, rest, snap_command};
 use super::run::{
-    Command, Event, EventDetector, EventKind, LoadModel, RunOutput, RunSetup, Sample,
+    Command, Divergence, Event, EventDetector, EventKind, LoadModel, RunOutput, RunSetup, Sample,
     diagnose_integrator, limits,
 };
 use super::table_load::TableLoad;
@@ -110,6 +110,48 @@ fn sample(sys: &Standalone, t: f64, y: &DVector<f64>, mode: Mode) -> Sample {
     }
 }
 
+/// The output of a run so far, and why it stopped.
+struct Rows {
+    samples: Vec<Sample>,
+    events: Vec<Event>,
+    detector: EventDetector,
+    divergence: Option<Divergence>,
+    interrupted: bool,
+}
+
+impl Rows {
+    /// Takes the output row at `t` with the state `y`: its limits, its events, its rest
+    /// for the clock, the progress. Returns false when the run stops with it.
+    #[allow(clippy::too_many_arguments)]
+    fn take(
+        &mut self,
+        setup: &RunSetup,
+        sys: &Standalone,
+        t: f64,
+        y: &DVector<f64>,
+        mode: Mode,
+        clock: &mut CommandClock,
+        progress: &mut dyn FnMut(f64) -> bool,
+    ) -> bool {
+        let s = sample(sys, t, y, mode);
+        if let Some(d) = limits(setup, &s) {
+            self.samples.push(s);
+            self.divergence = Some(d);
+            return false;
+        }
+        if let Some(p) = self.samples.last() {
+            self.detector.observe(setup, p, &s, &mut self.events);
+        }
+        clock.observe(t, rest(setup, &s), s.valve_open);
+        self.samples.push(s);
+        if !progress(t) {
+            self.interrupted = true;
+            return false;
+        }
+        true
+    }
+}
+
 /// Runs the setup with the table load `load`. `progress` is called with the simulated
 /// time after each output step.
 pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> bool) -> RunOutput {
@@ -127,13 +169,16 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
     let mut stats = Stats::default();
     let mut h = setup.initial_step;
     let mut ws = Workspace::new(sys.dim());
-    let mut samples = vec![sample(&sys, 0.0, &y, mode)];
-    let mut events = Vec::new();
-    let mut detector = EventDetector::new(setup);
-    let mut divergence = None;
+    let mut rows = Rows {
+        samples: vec![sample(&sys, 0.0, &y, mode)],
+        events: Vec::new(),
+        detector: EventDetector::new(setup),
+        divergence: None,
+        interrupted: false,
+    };
     let (mut t, mut k) = (0.0, 0usize);
-    let mut interrupted = false;
     let dt = setup.output_step;
+    let grid = |k: usize| ((k + 1) as f64 * dt).min(setup.t_end);
     let schedule: Vec<Command> = setup
         .schedule
         .iter()
@@ -148,45 +193,31 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
     let dense = setup.dense_output && !setup.advance_when_held;
     let mut y_row = DVector::zeros(sys.dim());
     while t < setup.t_end && !clock.ended() {
-        let t_grid = ((k + 1) as f64 * dt).min(setup.t_end);
         let t_cmd = clock.next().map_or(f64::INFINITY, |c| c.t_s);
         let t_next = if dense {
             setup.t_end.min(t_cmd)
         } else {
-            t_grid.min(t_cmd)
+            grid(k).min(t_cmd)
         };
         if t_next <= t {
             // A command at the time reached (snapped onto the grid point, or several
             // commands at one time): no step to take.
         } else {
-            // The rows strictly inside (t, t_next) from the integrator's dense output;
-            // the row at t_next itself is taken below, after the commands due then.
-            let mut observe = |step: &DenseStep<'_>| -> bool {
-                loop {
-                    let tg = ((k + 1) as f64 * dt).min(setup.t_end);
-                    if tg >= t_next || tg > step.t1 {
-                        return true;
-                    }
-                    step.at(tg, &mut y_row);
-                    k += 1;
-                    let s = sample(&sys, tg, &y_row, mode);
-                    if let Some(d) = limits(setup, &s) {
-                        samples.push(s);
-                        divergence = Some(d);
-                        return false;
-                    }
-                    if let Some(p) = samples.last() {
-                        detector.observe(setup, p, &s, &mut events);
-                    }
-                    clock.observe(tg, rest(setup, &s), s.valve_open);
-                    samples.push(s);
-                    if !progress(tg) {
-                        interrupted = true;
-                        return false;
-                    }
-                }
-            };
             let advanced = if dense {
+                // The rows strictly inside (t, t_next) from the integrator's dense
+                // output; the row at t_next itself is taken below, after the commands
+                // due then.
+                let mut observe = |step: &DenseStep<'_>| -> bool {
+                    while grid(k) < t_next && grid(k) <= step.t1 {
+                        let tg = grid(k);
+                        step.at(tg, &mut y_row);
+                        k += 1;
+                        if !rows.take(setup, &sys, tg, &y_row, mode, &mut clock, progress) {
+                            return false;
+                        }
+                    }
+                    true
+                };
                 setup.integrator.advance_dense(
                     &sys,
                     t,
@@ -205,7 +236,8 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             };
             match advanced {
                 Err(e) => {
-                    divergence = Some(diagnose_integrator(e, |index| state_name(&circuit, index)));
+                    rows.divergence =
+                        Some(diagnose_integrator(e, |index| state_name(&circuit, index)));
                     break;
                 }
                 Ok(false) => break,
@@ -213,7 +245,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             }
         }
         while let Some(c) = clock.take_due(t, 0.0) {
-            events.push(Event {
+            rows.events.push(Event {
                 t_s: c.t_s,
                 kind: EventKind::ModeCommand {
                     from: mode,
@@ -224,25 +256,20 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
             sys.spool_target = mode.spool();
             ws.invalidate();
         }
-        if t >= ((k + 1) as f64 * dt).min(setup.t_end) {
+        if t >= grid(k) {
             k += 1;
-            let s = sample(&sys, t, &y, mode);
-            if let Some(d) = limits(setup, &s) {
-                samples.push(s);
-                divergence = Some(d);
-                break;
-            }
-            if let Some(p) = samples.last() {
-                detector.observe(setup, p, &s, &mut events);
-            }
-            clock.observe(t, rest(setup, &s), s.valve_open);
-            samples.push(s);
-            if !progress(t) {
-                interrupted = true;
+            if !rows.take(setup, &sys, t, &y, mode, &mut clock, progress) {
                 break;
             }
         }
     }
+    let Rows {
+        samples,
+        mut events,
+        divergence,
+        interrupted,
+        ..
+    } = rows;
     if let Some(d) = &divergence {
         events.push(Event {
             t_s: d.t_s,

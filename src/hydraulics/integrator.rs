@@ -778,29 +778,40 @@ mod tests {
         }
     }
 
+    /// The harmonic oscillator from (1, 0) to t = 10 in one dense advance of `s`: whether
+    /// it reached the end, the end state, the counters.
+    fn dense_oscillator(
+        s: &Dirk,
+        observe: &mut dyn FnMut(&DenseStep<'_>) -> bool,
+    ) -> (bool, DVector<f64>, Stats) {
+        let mut y = DVector::from_vec(vec![1.0, 0.0]);
+        let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
+        let done = s
+            .advance_dense(&Osc, 0.0, &mut y, 10.0, &mut h, &mut st, &mut w, observe)
+            .unwrap();
+        (done, y, st)
+    }
+
     #[test]
     fn the_dense_advance_takes_the_same_steps_and_interpolates_to_the_tolerance() {
-        // The harmonic oscillator from (1, 0) to t = 10 in one call: the dense advance
-        // ends bit for bit where advance_with does (the observer changes no step), its
-        // steps join end to end, and the interpolant between them is within a few
-        // times the tolerance of the exact (cos t, −sin t) — as the steps' ends are.
+        // The dense advance ends bit for bit where advance_with does (the observer
+        // changes no step), its steps join end to end, and the interpolant between them
+        // is within a few times the tolerance of the exact (cos t, −sin t), as the
+        // steps' ends are.
         for m in [Method::Sdirk2, Method::Esdirk3] {
             let s = Dirk {
                 rtol: 1e-5,
                 atol: 1e-5,
                 ..method(m)
             };
-            let (mut y_a, mut h_a, mut st_a) =
-                (DVector::from_vec(vec![1.0, 0.0]), 1e-3, Stats::default());
+            let mut y_a = DVector::from_vec(vec![1.0, 0.0]);
+            let (mut h_a, mut st_a) = (1e-3, Stats::default());
             s.advance(&Osc, 0.0, &mut y_a, 10.0, &mut h_a, &mut st_a)
                 .unwrap();
-            let mut y = DVector::from_vec(vec![1.0, 0.0]);
-            let (mut h, mut st) = (1e-3, Stats::default());
-            let mut w = Workspace::new(2);
             let (mut t_last, mut steps) = (0.0, 0u64);
             let (mut worst_mid, mut worst_end): (f64, f64) = (0.0, 0.0);
             let mut out = DVector::zeros(2);
-            let mut observe = |d: &DenseStep<'_>| -> bool {
+            let (done, y, st) = dense_oscillator(&s, &mut |d: &DenseStep<'_>| {
                 assert_eq!(d.t0, t_last, "{m:?}: the steps join");
                 t_last = d.t1;
                 steps += 1;
@@ -814,19 +825,7 @@ mod tests {
                 assert_eq!(&out, d.y1, "{m:?}: exact at the step's end");
                 worst_end = worst_end.max((out[0] - d.t1.cos()).abs());
                 true
-            };
-            let done = s
-                .advance_dense(
-                    &Osc,
-                    0.0,
-                    &mut y,
-                    10.0,
-                    &mut h,
-                    &mut st,
-                    &mut w,
-                    &mut observe,
-                )
-                .unwrap();
+            });
             assert!(done);
             assert_eq!(y, y_a, "{m:?}: the same end state");
             assert_eq!(steps, st_a.steps, "{m:?}");
@@ -840,26 +839,11 @@ mod tests {
 
     #[test]
     fn the_dense_advance_stops_when_asked() {
-        let s = method(Method::Sdirk2);
-        let mut y = DVector::from_vec(vec![1.0, 0.0]);
-        let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
         let mut seen = 0;
-        let mut observe = |_: &DenseStep<'_>| -> bool {
+        let (done, _, st) = dense_oscillator(&method(Method::Sdirk2), &mut |_| {
             seen += 1;
             seen < 3
-        };
-        let done = s
-            .advance_dense(
-                &Osc,
-                0.0,
-                &mut y,
-                10.0,
-                &mut h,
-                &mut st,
-                &mut w,
-                &mut observe,
-            )
-            .unwrap();
+        });
         assert!(!done);
         assert_eq!((seen, st.steps), (3, 3));
     }
