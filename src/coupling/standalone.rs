@@ -11,7 +11,10 @@
 //! step's cubic Hermite interpolant, third order, exact at the step's ends), so the
 //! output step does not shorten the integrator's steps (measured on the reference
 //! with the table load: 43 649 steps against 67 321 stopping at every 0.25 ms row, the
-//! responses the same on the grid; docs/development.md). Without it, and always with `control.advance_when_held` (a row
+//! responses the same on the grid). The error at a tolerance is then the error
+//! control's alone: the rows no longer cap the steps, and at rtol 1e-4 the swing's
+//! largest error from a tight reference grew from 2.4e-4° to 1.2e-3°
+//! (docs/development.md). Without it, and always with `control.advance_when_held` (a row
 //! may move the next command to its own time, which the integrator must not have
 //! passed), it stops at every row. After each row it checks the limits (finite state, chamber pressures below `max_pressure`) and a
 //! violation ends the run with a [`Divergence`](super::Divergence) naming the quantity, where, and when;
