@@ -99,7 +99,7 @@ pub struct RunSetup {
     pub response_band: f64,
     /// `sim.dense_output`: the table-load run takes its rows from the integrator's dense
     /// output ([`crate::hydraulics::DenseStep`]) instead of stopping at each
-    /// ([`super::standalone`]).
+    /// ([`super::run`], the stand-alone run).
     pub dense_output: bool,
 }
 
