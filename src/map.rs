@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::record::heatmap::{HeatMap, Panel};
-use crate::run::run_summary;
+use crate::run::run_summary_cached;
 use crate::scene::load_scene;
 use crate::sweep::{Axis, switch_names};
 
@@ -82,6 +82,7 @@ pub fn operating_map(
     }
     let total = grid.len();
     let finished = std::sync::atomic::AtomicUsize::new(0);
+    let cache = crate::scene::TableCache::default();
     let points = crate::study::parallel_map(&grid, threads, |&(p, n, t)| -> Result<MapPoint> {
         let mut all = sets.to_vec();
         all.push(format!("hydraulics.supply_pressure_mpa_g={p}"));
@@ -97,7 +98,7 @@ pub fn operating_map(
             error: String::new(),
             responses: vec![None; switches.len()],
         };
-        match run_summary(path, &all) {
+        match run_summary_cached(path, &all, &cache) {
             Ok(s) => {
                 if let Some(d) = &s.diagnosis {
                     point.status = "diverged".into();

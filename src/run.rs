@@ -6,7 +6,7 @@ use crate::coupling::{
     LoadModel, ProfileVerdict, RunOutput, Summary, run, run_contact, summarise_mechanism,
 };
 use crate::error::{Error, Result};
-use crate::scene::{Scene, load_scene};
+use crate::scene::{Scene, TableCache, load_scene, load_scene_cached};
 
 /// Runs a validated scene with its load model: the actuator coupled to the rapier
 /// mechanism (contact), or the stand-alone actuator with the table load from the
@@ -56,6 +56,19 @@ pub fn summarise_scene(scene: &Scene, out: &RunOutput) -> Summary {
 /// is an input error (`Error::is_bad_input`) the study records as a failed sample.
 pub fn run_summary(path: &std::path::Path, sets: &[String]) -> Result<Summary> {
     let scene = load_scene(path, sets)?;
+    let out = run_scene(&scene, &mut |_| true)?;
+    Ok(summarise_scene(&scene, &out))
+}
+
+/// [`run_summary`] for the runs of one study, which share `cache`: a table-load run
+/// whose lock cycles an earlier run had computed takes them from it (the same summary,
+/// bit for bit; [`TableCache`]).
+pub fn run_summary_cached(
+    path: &std::path::Path,
+    sets: &[String],
+    cache: &TableCache,
+) -> Result<Summary> {
+    let scene = load_scene_cached(path, sets, cache)?;
     let out = run_scene(&scene, &mut |_| true)?;
     Ok(summarise_scene(&scene, &out))
 }

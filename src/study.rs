@@ -16,7 +16,7 @@ use serde::Serialize;
 use crate::coupling::Summary;
 use crate::error::Result;
 use crate::run::{run_scene, summarise_scene};
-use crate::scene::load_scene;
+use crate::scene::{TableCache, load_scene_cached};
 
 /// One single step of a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -93,11 +93,17 @@ pub fn single_steps(summary: &Summary) -> Vec<StepResult> {
     out
 }
 
-/// Runs the scene at `path` with `sets` plus `extra` and returns its single steps.
-pub fn outcome(path: &std::path::Path, sets: &[String], extra: &[String]) -> Result<Outcome> {
+/// Runs the scene at `path` with `sets` plus `extra` and returns its single steps; the
+/// table load's lock cycles from `cache` when an earlier run of the study had them.
+pub fn outcome(
+    path: &std::path::Path,
+    sets: &[String],
+    extra: &[String],
+    cache: &TableCache,
+) -> Result<Outcome> {
     let mut all = sets.to_vec();
     all.extend_from_slice(extra);
-    let scene = match load_scene(path, &all) {
+    let scene = match load_scene_cached(path, &all, cache) {
         Ok(s) => s,
         Err(e) if e.is_bad_input() => return Ok(Outcome::Invalid(e.to_string())),
         Err(e) => return Err(e),
@@ -133,13 +139,14 @@ pub fn run_jobs(
     let finished = AtomicUsize::new(0);
     let results: Vec<std::sync::Mutex<Option<Result<Outcome>>>> =
         jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let cache = TableCache::default();
     std::thread::scope(|s| {
         for _ in 0..threads.max(1) {
             s.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(job) = jobs.get(k) else { break };
-                    let r = outcome(path, sets, job);
+                    let r = outcome(path, sets, job, &cache);
                     if let Ok(mut slot) = results[k].lock() {
                         *slot = Some(r);
                     }

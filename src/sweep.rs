@@ -28,8 +28,9 @@ use serde_json::Value;
 use crate::coupling::{MechanismReport, Summary};
 use crate::error::{Error, Result};
 use crate::record::cell;
-use crate::run::run_summary;
+use crate::run::run_summary_cached;
 use crate::scene::Scene;
+use crate::scene::TableCache;
 
 /// One varied key.
 #[derive(Debug, Clone, PartialEq)]
@@ -427,13 +428,15 @@ fn figures(summary: &Summary, switches: usize) -> Vec<String> {
 /// Runs job `job` of a sweep of the scene at `path` with the base overrides `sets`;
 /// the row's cells (the header's order). A scene the job's values make invalid, or a
 /// run that refuses its input, is a row with `status` `invalid` and the error; only a
-/// system error (a file that cannot be read half way) is an `Err`.
+/// system error (a file that cannot be read half way) is an `Err`. The sweep's runs
+/// share `cache` (the table load's lock cycles; the rows are the same without it).
 pub fn run_job(
     path: &std::path::Path,
     sets: &[String],
     job: &Job,
     switches: usize,
     figure_count: usize,
+    cache: &TableCache,
 ) -> Result<Vec<String>> {
     let mut all = sets.to_vec();
     all.extend(job.sets());
@@ -444,7 +447,7 @@ pub fn run_job(
         row.push(e.to_string());
         row.extend(std::iter::repeat_n(String::new(), figure_count));
     };
-    match run_summary(path, &all) {
+    match run_summary_cached(path, &all, cache) {
         Ok(summary) => {
             row.extend(figures(&summary, switches));
             Ok(row)

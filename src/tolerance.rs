@@ -498,6 +498,7 @@ pub fn tolerance(
     };
     let jobs = spec.jobs()?;
     let finished = std::sync::atomic::AtomicUsize::new(0);
+    let cache = crate::scene::TableCache::default();
     let runs = crate::study::parallel_map(&jobs, threads, |job| -> Result<Sample> {
         // The drawn values as the run takes them (friction at least zero).
         let sets_job = sample_sets(job);
@@ -514,7 +515,7 @@ pub fn tolerance(
             middle_lock_held: None,
             error: None,
         };
-        match run_summary(path, &all) {
+        match crate::run::run_summary_cached(path, &all, &cache) {
             Ok(sum) => {
                 s.pass = sum.verdict.pass;
                 s.error = sum.diagnosis.as_ref().map(ToString::to_string);

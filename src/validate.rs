@@ -27,8 +27,8 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::geometry::{CheckParams, CheckReport, check};
-use crate::run::run_summary;
-use crate::scene::{Profile, load_scene};
+use crate::run::run_summary_cached;
+use crate::scene::{Profile, load_scene_cached};
 use crate::sweep::SweepSpec;
 use crate::tolerance::{CLEARANCE_SD, FRICTION_SD, SUPPLY_SD, TEMPERATURE_HALF_RANGE_C};
 
@@ -104,8 +104,12 @@ impl ValidateReport {
 
 /// Whether a run of the scene at `path` with `sets` completes with every switch
 /// reached; its verdict line.
-fn schedule(path: &std::path::Path, sets: &[String]) -> Result<(bool, String)> {
-    let s = run_summary(path, sets)?;
+fn schedule(
+    path: &std::path::Path,
+    sets: &[String],
+    cache: &crate::scene::TableCache,
+) -> Result<(bool, String)> {
+    let s = run_summary_cached(path, sets, cache)?;
     // With the contact load the middle lock must self-lock in a valve event (the end
     // locks' cam is pressed onto its stop: `MechanismReport::self_locked`).
     let middle = s.mechanism.as_ref().and_then(|m| m.self_locked("middle"));
@@ -184,7 +188,8 @@ pub fn validate(
             check: report,
         });
     }
-    let scene = load_scene(scene_path, &base)?;
+    let cache = crate::scene::TableCache::default();
+    let scene = load_scene_cached(scene_path, &base, &cache)?;
     // The scene's supply as written (its key's value, not the Pa inside).
     let supply = scene.value["hydraulics"]["supply_pressure_mpa_g"]
         .as_f64()
@@ -196,7 +201,7 @@ pub fn validate(
     for p in pressures {
         let mut sets = base.clone();
         sets.push(format!("hydraulics.supply_pressure_mpa_g={p}"));
-        let (ok, text) = schedule(scene_path, &sets)?;
+        let (ok, text) = schedule(scene_path, &sets, &cache)?;
         criteria.push(Criterion {
             name: format!("switching.{}_mpa_g", crate::record::cell(p)),
             ok: Some(ok),
@@ -217,7 +222,7 @@ pub fn validate(
             let mut sets = base.clone();
             sets.extend(draws.sets.iter().cloned());
             sets.extend(crate::tolerance::sample_sets(job));
-            match schedule(scene_path, &sets) {
+            match schedule(scene_path, &sets, &cache) {
                 Err(e) if e.is_bad_input() => Ok((false, e.to_string())),
                 other => other,
             }

@@ -212,18 +212,19 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<u8> {
     let total = jobs.len();
     bar.set(done.len(), total);
     let next = std::sync::atomic::AtomicUsize::new(0);
+    let cache = vvl::scene::TableCache::default();
     let (tx, rx) = std::sync::mpsc::channel::<vvl::Result<Vec<String>>>();
     let mut written = done.len();
     let mut failure: Option<vvl::Error> = None;
     std::thread::scope(|s| -> anyhow::Result<()> {
         for _ in 0..threads {
             let tx = tx.clone();
-            let (pending, next, a, figures) = (&pending, &next, &a, &figures);
+            let (pending, next, a, figures, cache) = (&pending, &next, &a, &figures, &cache);
             s.spawn(move || {
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(job) = pending.get(k) else { break };
-                    let row = run_job(&a.scene, &a.sets, job, switches, figures.len());
+                    let row = run_job(&a.scene, &a.sets, job, switches, figures.len(), cache);
                     if tx.send(row).is_err() {
                         break;
                     }

@@ -28,7 +28,7 @@ use super::lobe::{CURVATURE_SAMPLES, LiftTable};
 use crate::geometry::Vec2;
 
 /// The lobe + lever + tappet chain (SI).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
     /// Lobe lift table.
     pub lobe: LiftTable,

@@ -19,7 +19,7 @@ pub const VALVE_HEAD_THICKNESS_M: f64 = 2e-3;
 pub const LEVEL_LIFT_SAMPLES: usize = 3600;
 
 /// The mechanism's parameters (SI, validated by the scene).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MechanismSetup {
     /// The analytic chain (lobe, lever contours, camshaft axis, lash).
     pub chain: Chain,

@@ -15,7 +15,7 @@ use crate::coupling::{Crank, LoadModel, TableLoad};
 use crate::error::{Error, Result};
 use crate::geometry::{CheckResult, Outline, SupportMap};
 use crate::hydraulics::RotorDynamics;
-use crate::mechanism::{MechanismSetup, Pair, lock_cycle};
+use crate::mechanism::{LockCycle, MechanismSetup, Pair, lock_cycle};
 
 #[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -64,9 +64,67 @@ fn cycle_angles(targets: [f64; 3]) -> Vec<f64> {
     angles
 }
 
-/// The table load: one cycle of the mechanism at each of the [`cycle_angles`] (sorted
-/// by retainer position), the arm and pivot tables of the check `chk`.
-pub(super) fn table_load(cx: &TableInputs, chk: &CheckResult) -> Result<TableLoad> {
+/// What a table load's lock cycles are a function of (everything [`lock_cycle`] reads).
+#[derive(Debug, Clone, PartialEq)]
+struct CycleInputs {
+    mech: MechanismSetup,
+    sprag: Outline,
+    rotor: RotorDynamics,
+    crank: Crank,
+    targets: [f64; 3],
+}
+
+/// Lock cycles computed before, for the runs of one study: a table-load run spends most
+/// of its start-up in them (9 cycles of the rapier mechanism, 0.14–0.24 s of a 0.5 s
+/// run), and runs that vary only the hydraulics, the schedule or the simulation keys
+/// have the same ones. An entry is reused only when every input of [`lock_cycle`] is
+/// equal (the mechanism's setup, the sprag outline, the rotor, the engine and the lock
+/// angles, compared exactly), so a scene loaded with the cache is bit for bit the scene
+/// loaded without it, whatever the threads or their order. Holds the last
+/// [`TABLE_CACHE_ENTRIES`]; no global state: a study makes one and passes it.
+#[derive(Debug, Default)]
+pub struct TableCache {
+    entries: std::sync::Mutex<std::collections::VecDeque<(CycleInputs, Arc<Vec<LockCycle>>)>>,
+}
+
+/// Most sets of lock cycles a [`TableCache`] keeps (a sensitivity study's distinct
+/// mechanisms come one after the other, so a few suffice).
+pub const TABLE_CACHE_ENTRIES: usize = 8;
+
+impl TableCache {
+    /// How many sets of lock cycles it holds.
+    pub fn len(&self) -> usize {
+        self.entries.lock().map_or(0, |e| e.len())
+    }
+
+    /// Whether it holds none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn get(&self, key: &CycleInputs) -> Option<Arc<Vec<LockCycle>>> {
+        let entries = self.entries.lock().ok()?;
+        entries
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.clone())
+    }
+
+    fn put(&self, key: CycleInputs, cycles: Arc<Vec<LockCycle>>) {
+        if let Ok(mut entries) = self.entries.lock() {
+            if entries.iter().any(|(k, _)| *k == key) {
+                return;
+            }
+            if entries.len() >= TABLE_CACHE_ENTRIES {
+                entries.pop_front();
+            }
+            entries.push_back((key, cycles));
+        }
+    }
+}
+
+/// The lock cycles at the [`cycle_angles`], sorted by retainer position.
+fn lock_cycles(cx: &TableInputs) -> Result<Vec<LockCycle>> {
     let mut locks = Vec::new();
     for theta in cycle_angles(cx.targets) {
         let cycle = lock_cycle(
@@ -82,6 +140,37 @@ pub(super) fn table_load(cx: &TableInputs, chk: &CheckResult) -> Result<TableLoa
         locks.push(cycle);
     }
     locks.sort_by(|a, b| a.retainer_h.total_cmp(&b.retainer_h));
+    Ok(locks)
+}
+
+/// The table load: one cycle of the mechanism at each of the [`cycle_angles`] (sorted
+/// by retainer position; from `cache` when it has them), the arm and pivot tables of
+/// the check `chk`.
+pub(super) fn table_load(
+    cx: &TableInputs,
+    chk: &CheckResult,
+    cache: Option<&TableCache>,
+) -> Result<TableLoad> {
+    let locks = match cache {
+        None => lock_cycles(cx)?,
+        Some(cache) => {
+            let key = CycleInputs {
+                mech: cx.mech.clone(),
+                sprag: cx.sprag.clone(),
+                rotor: *cx.rotor,
+                crank: cx.crank,
+                targets: cx.targets,
+            };
+            match cache.get(&key) {
+                Some(cycles) => cycles.as_ref().clone(),
+                None => {
+                    let cycles = lock_cycles(cx)?;
+                    cache.put(key, Arc::new(cycles.clone()));
+                    cycles
+                }
+            }
+        }
+    };
     let (table_start, table_step, arm_m, pivot_m) = TableLoad::arm_table(chk);
     Ok(TableLoad {
         crank: cx.crank,

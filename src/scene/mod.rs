@@ -21,6 +21,7 @@ pub mod work;
 
 pub use intermediate::{IntermediateCam, load_intermediate};
 pub use lift_table::{load_lift_table, parse_lift_table};
+pub use load_section::{TABLE_CACHE_ENTRIES, TableCache};
 pub use mechanism_section::{MAX_POLYGON_VERTICES, output_contour_vertices};
 pub use overrides::apply_set;
 pub use profile::{
@@ -28,8 +29,8 @@ pub use profile::{
     parse_profile_json, parse_two_columns, profile_schema,
 };
 pub use scene_file::{
-    Scene, load_scene, profile_value, scene_from_text, scene_profile_value, scene_schema,
-    sha256_hex,
+    Scene, load_scene, load_scene_cached, profile_value, scene_from_text, scene_profile_value,
+    scene_schema, sha256_hex,
 };
 pub use sim_section::MAX_OUTPUT_ROWS;
 pub use work::{WorkEstimate, WorkLimits};

@@ -25,7 +25,7 @@ use serde_json::Value;
 use super::control_section::{self, RawControl};
 use super::geometry_section::{self, RawEngine, RawGeometry};
 use super::hydraulics_section::{self, RawHydraulics};
-use super::load_section::{self, RawLoad};
+use super::load_section::{self, RawLoad, TableCache};
 use super::mechanism_section::output_contour_vertices;
 use super::mechanism_section::{self, RawMechanism};
 use super::overrides::{apply_set, has_path};
@@ -156,9 +156,27 @@ pub fn load_scene(path: &Path, sets: &[String]) -> Result<Scene> {
     scene_from_text(path, &text, sets)
 }
 
+/// [`load_scene`] taking the table load's lock cycles from `cache` when a scene loaded
+/// with it before had the same mechanism, profile, rotor, engine and lock angles (a
+/// study's runs that vary only the hydraulics share them; [`TableCache`]). The scene is
+/// the same, bit for bit, as [`load_scene`] gives.
+pub fn load_scene_cached(path: &Path, sets: &[String], cache: &TableCache) -> Result<Scene> {
+    let text = super::json::read_input(path)?;
+    scene_from_text_with(path, &text, sets, Some(cache))
+}
+
 /// Builds the scene from the text of the scene file at `path` (the files it names are
 /// read relative to `path`'s directory) with `--set` overrides.
 pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene> {
+    scene_from_text_with(path, text, sets, None)
+}
+
+fn scene_from_text_with(
+    path: &Path,
+    text: &str,
+    sets: &[String],
+    cache: Option<&TableCache>,
+) -> Result<Scene> {
     let mut value: Value = super::json::parse_value(path, text)?;
     // `sprag_profile.KEY=VALUE` overrides a key of the profile file: it joins
     // `sprag_profile_overrides` (so the effective scene keeps it); the rest are the
@@ -265,6 +283,7 @@ pub fn scene_from_text(path: &Path, text: &str, sets: &[String]) -> Result<Scene
                 targets: setup.targets,
             },
             &check,
+            cache,
         )?),
         LoadModel::Contact => None,
     };

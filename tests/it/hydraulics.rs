@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector};
 use vvl::coupling::{RunOutput, Summary, run, summarise};
 use vvl::hydraulics::{Chamber, Line};
 use vvl::hydraulics::{Dirk, Fluid, OdeSystem, Orifice, Stats};
-use vvl::scene::{Scene, load_scene};
+use vvl::scene::{Scene, TableCache, load_scene, load_scene_cached};
 
 use crate::common::{repo, rerun_python};
 
@@ -392,6 +392,36 @@ fn the_dense_output_gives_the_rows_of_stopping_at_each_row() {
         a.stats.steps,
         b.stats.steps
     );
+}
+
+#[test]
+fn the_table_cache_gives_the_lock_cycles_of_a_fresh_load_and_tells_mechanisms_apart() {
+    // A study's runs share a TableCache: a run that varies only the hydraulics takes
+    // the lock cycles computed before (no new entry), one that varies the mechanism
+    // computes its own; each is equal to what a load without the cache gives.
+    let sets = |extra: &[&str]| -> Vec<String> {
+        let mut all = vec!["load.model=\"table\"".to_string()];
+        all.extend(extra.iter().map(|s| s.to_string()));
+        all
+    };
+    let cycles = |sc: &Scene| sc.table.as_ref().expect("table load").locks.clone();
+    let cache = TableCache::default();
+    let a = load_scene_cached(&reference(), &sets(&[]), &cache).unwrap();
+    assert_eq!(cache.len(), 1);
+    let supply = ["hydraulics.supply_pressure_mpa_g=0.1"];
+    let b = load_scene_cached(&reference(), &sets(&supply), &cache).unwrap();
+    assert_eq!(
+        cache.len(),
+        1,
+        "the hydraulics do not change the lock cycles"
+    );
+    let preload = ["mechanism.retainer_preload_n=10"];
+    let c = load_scene_cached(&reference(), &sets(&preload), &cache).unwrap();
+    assert_eq!(cache.len(), 2, "the mechanism does");
+    assert_eq!(cycles(&b), cycles(&scene(&supply)));
+    assert_eq!(cycles(&c), cycles(&scene(&preload)));
+    assert_eq!(cycles(&a), cycles(&b));
+    assert_ne!(cycles(&a), cycles(&c));
 }
 
 /// The newest modification time of the library's sources under `dir` (the binary's
