@@ -198,35 +198,61 @@ pub fn validate(
     if supply > MIN_SUPPLY_MPA_G + 1e-9 {
         pressures.push(MIN_SUPPLY_MPA_G);
     }
-    for p in pressures {
+    // The switching runs at each pressure and the tolerance samples, all on the threads
+    // at once (the pressures' runs first, so that a short study is not left waiting on
+    // them); the criteria keep that order.
+    let draws = if samples > 0 {
+        Some(crate::tolerance::study_draws(&scene)?)
+    } else {
+        None
+    };
+    let jobs = match &draws {
+        Some(d) => SweepSpec {
+            axes: Vec::new(),
+            samples,
+            seed,
+            dists: d.dists.clone(),
+        }
+        .jobs()?,
+        None => Vec::new(),
+    };
+    let mut runs: Vec<Vec<String>> = pressures
+        .iter()
+        .map(|p| {
+            let mut sets = base.clone();
+            sets.push(format!("hydraulics.supply_pressure_mpa_g={p}"));
+            sets
+        })
+        .collect();
+    for job in &jobs {
         let mut sets = base.clone();
-        sets.push(format!("hydraulics.supply_pressure_mpa_g={p}"));
-        let (ok, text) = schedule(scene_path, &sets, &cache)?;
+        if let Some(d) = &draws {
+            sets.extend(d.sets.iter().cloned());
+        }
+        sets.extend(crate::tolerance::sample_sets(job));
+        runs.push(sets);
+    }
+    let mut results =
+        crate::study::parallel_map(&runs, threads, |sets| schedule(scene_path, sets, &cache))
+            .into_iter();
+    for p in &pressures {
+        let (ok, text) = results
+            .next()
+            .unwrap_or_else(|| Ok((false, "the run did not finish".into())))?;
         criteria.push(Criterion {
-            name: format!("switching.{}_mpa_g", crate::record::cell(p)),
+            name: format!("switching.{}_mpa_g", crate::record::cell(*p)),
             ok: Some(ok),
             detail: text,
         });
     }
-    if samples > 0 {
-        let draws = crate::tolerance::study_draws(&scene)?;
+    if let Some(draws) = &draws {
         let varied = draws.dists.len();
-        let spec = SweepSpec {
-            axes: Vec::new(),
-            samples,
-            seed,
-            dists: draws.dists,
-        };
-        let jobs = spec.jobs()?;
-        let results = crate::study::parallel_map(&jobs, threads, |job| {
-            let mut sets = base.clone();
-            sets.extend(draws.sets.iter().cloned());
-            sets.extend(crate::tolerance::sample_sets(job));
-            match schedule(scene_path, &sets, &cache) {
+        let results: Vec<Result<(bool, String)>> = results
+            .map(|r| match r {
                 Err(e) if e.is_bad_input() => Ok((false, e.to_string())),
                 other => other,
-            }
-        });
+            })
+            .collect();
         let mut failed = Vec::new();
         for (job, r) in jobs.iter().zip(results) {
             let r = r?;
