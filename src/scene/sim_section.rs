@@ -28,14 +28,19 @@ pub(super) struct RawSim {
     /// The table-load run takes its output rows from the integrator's dense output
     /// (optional, default true); false stops the integrator at every row
     /// (`coupling::standalone`). With `control.advance_when_held` it always stops there.
-    #[serde(default)]
-    dense_output: Option<bool>,
+    #[serde(default = "dense_output_default")]
+    dense_output: bool,
     /// Most mechanical steps the run may take (optional, default 1e7; `work` module).
     #[serde(default)]
     max_steps: Option<f64>,
     /// Most memory the run may use (MiB; optional, default 1024; `work` module).
     #[serde(default)]
     max_memory_mib: Option<f64>,
+}
+
+/// `sim.dense_output` when the scene does not say.
+fn dense_output_default() -> bool {
+    true
 }
 
 /// The section's work limits (`work` module).
@@ -108,6 +113,6 @@ pub(super) fn build(v: &Validator, s: &RawSim, supply_pa: f64) -> Result<Sim> {
         max_pressure_pa: pmax,
         response_band: band.to_radians(),
         allow_invalid_profile: s.allow_invalid_profile,
-        dense_output: s.dense_output.unwrap_or(true),
+        dense_output: s.dense_output,
     })
 }
