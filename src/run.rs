@@ -55,9 +55,7 @@ pub fn summarise_scene(scene: &Scene, out: &RunOutput) -> Summary {
 /// its summary: one run of a study. An invalid scene, or a run that refuses its input,
 /// is an input error (`Error::is_bad_input`) the study records as a failed sample.
 pub fn run_summary(path: &std::path::Path, sets: &[String]) -> Result<Summary> {
-    let scene = load_scene(path, sets)?;
-    let out = run_scene(&scene, &mut |_| true)?;
-    Ok(summarise_scene(&scene, &out))
+    run_to_summary(&load_scene(path, sets)?)
 }
 
 /// [`run_summary`] for the runs of one study, which share `cache`: a table-load run
@@ -68,7 +66,11 @@ pub fn run_summary_cached(
     sets: &[String],
     cache: &TableCache,
 ) -> Result<Summary> {
-    let scene = load_scene_cached(path, sets, cache)?;
-    let out = run_scene(&scene, &mut |_| true)?;
-    Ok(summarise_scene(&scene, &out))
+    run_to_summary(&load_scene_cached(path, sets, cache)?)
+}
+
+/// Runs a loaded scene to its end and summarises it.
+fn run_to_summary(scene: &Scene) -> Result<Summary> {
+    let out = run_scene(scene, &mut |_| true)?;
+    Ok(summarise_scene(scene, &out))
 }

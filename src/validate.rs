@@ -201,11 +201,9 @@ pub fn validate(
     // The switching runs at each pressure and the tolerance samples, all on the threads
     // at once (the pressures' runs first, so that a short study is not left waiting on
     // them); the criteria keep that order.
-    let draws = if samples > 0 {
-        Some(crate::tolerance::study_draws(&scene)?)
-    } else {
-        None
-    };
+    let draws = (samples > 0)
+        .then(|| crate::tolerance::study_draws(&scene))
+        .transpose()?;
     let jobs = match &draws {
         Some(d) => SweepSpec {
             axes: Vec::new(),
@@ -224,21 +222,20 @@ pub fn validate(
             sets
         })
         .collect();
-    for job in &jobs {
-        let mut sets = base.clone();
-        if let Some(d) = &draws {
+    if let Some(d) = &draws {
+        runs.extend(jobs.iter().map(|job| {
+            let mut sets = base.clone();
             sets.extend(d.sets.iter().cloned());
-        }
-        sets.extend(crate::tolerance::sample_sets(job));
-        runs.push(sets);
+            sets.extend(crate::tolerance::sample_sets(job));
+            sets
+        }));
     }
+    // One result per run, in the runs' order: the pressures', then the samples'.
     let mut results =
-        crate::study::parallel_map(&runs, threads, |sets| schedule(scene_path, sets, &cache))
-            .into_iter();
-    for p in &pressures {
-        let (ok, text) = results
-            .next()
-            .unwrap_or_else(|| Ok((false, "the run did not finish".into())))?;
+        crate::study::parallel_map(&runs, threads, |sets| schedule(scene_path, sets, &cache));
+    let sample_results = results.split_off(pressures.len());
+    for (p, r) in pressures.iter().zip(results) {
+        let (ok, text) = r?;
         criteria.push(Criterion {
             name: format!("switching.{}_mpa_g", crate::record::cell(*p)),
             ok: Some(ok),
@@ -247,15 +244,12 @@ pub fn validate(
     }
     if let Some(draws) = &draws {
         let varied = draws.dists.len();
-        let results: Vec<Result<(bool, String)>> = results
-            .map(|r| match r {
-                Err(e) if e.is_bad_input() => Ok((false, e.to_string())),
-                other => other,
-            })
-            .collect();
         let mut failed = Vec::new();
-        for (job, r) in jobs.iter().zip(results) {
-            let r = r?;
+        for (job, r) in jobs.iter().zip(sample_results) {
+            let r = match r {
+                Err(e) if e.is_bad_input() => (false, e.to_string()),
+                other => other?,
+            };
             if !r.0 {
                 failed.push(format!(
                     "sample {} ({}): {}",
