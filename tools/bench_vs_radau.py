@@ -95,7 +95,7 @@ def main():
         sp.append((e, r["wall_s"]))
         print(f"| scipy Radau | {rtol:g} | {r['wall_s']:.3f} | {r['nfev']} | {e:.2e} |")
     rows = []
-    for method in ["sdirk2", "esdirk3"]:
+    for method in ["sdirk2", "esdirk3", "bdf"]:
         for rtol in [1e-3, 1e-4, 1e-5, 1e-6]:
             out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
             wall, st = ours(vvl, scene, a.t_end, method, rtol, out)

@@ -11,8 +11,8 @@ this one run with both sides on this machine:
    without the recording; the split by phase; the same for the table load;
    peak memory (max RSS) of a run and recording megabytes per simulated second;
 2. `cargo bench --bench realtime` (phases, friction's cost, the quiet step's saving);
-3. work-precision of the hydraulics alone (the table scene, 1 s): vvl's SDIRK2 and
-   ESDIRK3 against scipy's Radau on the same right-hand side (through libvvl.so),
+3. work-precision of the hydraulics alone (the table scene, 1 s): vvl's SDIRK2,
+   ESDIRK3 and BDF against scipy's Radau on the same right-hand side (through libvvl.so),
    errors against a tight Radau reference; a PNG and a table;
 4. the cam-tappet rig: vvl (rapier) at several steps and lobe vertex counts against
    MuJoCo on the same polygon, the cheapest setting of each that holds 5 um / 1 %;
@@ -218,7 +218,7 @@ def work_precision(vvl, tmp, quick):
             continue
         rows.append({"solver": "scipy Radau", "rtol": rtol, "wall_s": r["wall_s"], "rhs": r["nfev"],
                      "error_deg": max_err(read_swing(out), ref_swing)})
-    for method in ["sdirk2", "esdirk3"]:
+    for method in ["sdirk2", "esdirk3", "bdf"]:
         for rtol in ([1e-3, 1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-3, 1e-4]):
             out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
             summary = os.path.join(tmp, "wp.json")

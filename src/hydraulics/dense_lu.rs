@@ -51,8 +51,11 @@ impl DenseLu {
             let mut lu = vec![0.0; n * n];
             for (c, column) in columns.chunks_exact(n).enumerate() {
                 for (r, &v) in column.iter().enumerate() {
-                    lu[r * n + c] = c1 * v + if r == c { c0 } else { 0.0 };
+                    lu[r * n + c] = c1 * v;
                 }
+            }
+            for k in 0..n {
+                lu[k * n + k] += c0;
             }
             lu
         };

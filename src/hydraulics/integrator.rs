@@ -7,7 +7,10 @@
 //!   2003): 4 stages, the first explicit, γ = 0.4358665, third order, stage order 2,
 //!   embedded second order;
 //! * `Sdirk2` — Alexander's two-stage second-order SDIRK, γ = 1 − 1/√2, embedded first
-//!   order (`ŷ = y + h K1`).
+//!   order (`ŷ = y + h K1`);
+//! * `Bdf` — not a DIRK method: the variable-order (1–5) BDF of Shampine & Reichelt
+//!   (NDF form, `ode15s`, scipy's `BDF`), in [`super::bdf`], which shares this module's
+//!   interface, workspace (Jacobian, statistics) and dense-output observer.
 //!
 //! ```text
 //! Z_i = y + h Σ_{j<i} a_ij K_j + hγ f(t + c_i h, Z_i),   K_i = (Z_i − base_i)/(hγ)
@@ -37,12 +40,13 @@
 //! one mechanical step at a time with θ and θ' frozen, thousands of times per simulated
 //! second; the solver must restart cheaply on every call, keep its step-size estimate
 //! and Jacobian between calls and return its statistics. diffsol (BDF/SDIRK) was
-//! evaluated: its problem builder and solver state are made for one long solve, and a
-//! BDF history is invalidated by the step-by-step coupling anyway. A one-step method
-//! restarts for free.
+//! evaluated: its problem builder and solver state are made for one long solve. A
+//! one-step method restarts for free; vvl's BDF keeps its history from call to call
+//! (θ, θ' are then an input sampled once per call) and restarts only at a valve command.
 
 use nalgebra::{DMatrix, DVector};
 
+use super::bdf::History;
 use super::dense_lu::DenseLu;
 
 /// An ODE `y' = f(t, y)` with its Jacobian.
@@ -108,6 +112,9 @@ pub enum Method {
     Esdirk3,
     /// Alexander's SDIRK2.
     Sdirk2,
+    /// Variable-order (1–5) BDF in the NDF form of Shampine & Reichelt (`ode15s`, scipy's
+    /// `BDF`), [`super::bdf`].
+    Bdf,
 }
 
 impl Method {
@@ -116,13 +123,16 @@ impl Method {
         match self {
             Method::Esdirk3 => "ESDIRK3(2)4L[2]SA (Kennedy & Carpenter), L-stable",
             Method::Sdirk2 => "SDIRK2 (Alexander), L-stable",
+            Method::Bdf => "BDF/NDF orders 1-5 (Shampine & Reichelt), variable order",
         }
     }
 
-    fn tableau(self) -> &'static Tableau {
+    /// The Butcher tableau of a DIRK method; `None` for BDF (a multistep method).
+    fn tableau(self) -> Option<&'static Tableau> {
         match self {
-            Method::Esdirk3 => &ESDIRK3,
-            Method::Sdirk2 => &SDIRK2,
+            Method::Esdirk3 => Some(&ESDIRK3),
+            Method::Sdirk2 => Some(&SDIRK2),
+            Method::Bdf => None,
         }
     }
 }
@@ -279,6 +289,7 @@ impl Workspace {
             f0: DVector::zeros(n),
             eta: 1.0,
             generation: 0,
+            bdf: History::new(n),
         }
     }
 
@@ -290,10 +301,11 @@ impl Workspace {
     }
 
     /// Forgets the Jacobian (call after the system changed discontinuously, e.g. a new
-    /// valve command): the next step evaluates a new one.
+    /// valve command): the next step evaluates a new one, and BDF restarts at order 1.
     pub fn invalidate(&mut self) {
         self.j_valid = false;
         self.lu = None;
+        self.bdf.reset();
     }
 }
 
@@ -339,10 +351,10 @@ const SPLIT_SLACK: f64 = 1e-9;
 /// retries the same step with a fresh one.
 #[derive(Clone)]
 pub struct Workspace {
-    j: DMatrix<f64>,
+    pub(super) j: DMatrix<f64>,
     lu: Option<(f64, DenseLu)>,
     j_fresh: bool,
-    j_valid: bool,
+    pub(super) j_valid: bool,
     ks: Vec<DVector<f64>>,
     z: DVector<f64>,
     f: DVector<f64>,
@@ -360,7 +372,9 @@ pub struct Workspace {
     /// Newton's last estimated `η = θ/(1 − θ)` (contraction θ), for the first
     /// iteration's convergence test of the next stage.
     eta: f64,
-    generation: u64,
+    pub(super) generation: u64,
+    /// BDF's history ([`super::bdf`]).
+    pub(super) bdf: History,
 }
 
 impl Dirk {
@@ -374,6 +388,9 @@ impl Dirk {
         h: f64,
         stats: &mut Stats,
     ) -> Option<(DVector<f64>, f64)> {
+        if self.method == Method::Bdf {
+            return self.bdf_first_step(sys, t, y, h, stats);
+        }
         let n = sys.dim();
         let mut w = Workspace::new(n);
         let err = self.step_with(sys, t, y, h, stats, &mut w)?;
@@ -391,7 +408,7 @@ impl Dirk {
         stats: &mut Stats,
         w: &mut Workspace,
     ) -> Option<f64> {
-        let tab = self.method.tableau();
+        let tab = self.method.tableau()?;
         let n = sys.dim();
         let hg = h * tab.gamma;
         if !w.j_valid {
@@ -585,8 +602,10 @@ impl Dirk {
         w: &mut Workspace,
         mut observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
     ) -> Result<bool, IntegratorError> {
+        let Some(tab) = self.method.tableau() else {
+            return self.advance_bdf(sys, t0, y, t_end, h, stats, w, observe);
+        };
         let mut t = t0;
-        let tab = self.method.tableau();
         let expo = -1.0 / f64::from(tab.embedded_order + 1);
         let span = t_end - t0;
         if span <= 0.0 {
@@ -772,7 +791,7 @@ mod tests {
     fn both_methods_are_stiffly_accurate() {
         // The dense output takes f(t₁, y₁) from the last stage: y₁ must be that stage.
         for m in [Method::Sdirk2, Method::Esdirk3] {
-            let tab = m.tableau();
+            let tab = m.tableau().expect("a DIRK method");
             assert_eq!(tab.c.last(), Some(&1.0), "{m:?}");
             assert_eq!(tab.a.last().copied(), Some(tab.b), "{m:?}");
         }

@@ -16,6 +16,7 @@
 //!   their small Newton matrices.
 
 mod actuator;
+mod bdf;
 mod check_valve;
 mod circuit;
 mod conduit;

@@ -395,6 +395,44 @@ fn the_dense_output_gives_the_rows_of_stopping_at_each_row() {
 }
 
 #[test]
+fn bdf_gives_the_dirk_methods_answer_and_is_cheaper_at_a_tight_tolerance() {
+    // sim.method = "bdf" (variable order 1–5) on the reference schedule's first two
+    // switches (2.4 s) with the table load against the scene's SDIRK2 at a tolerance tight enough to be near converged
+    // (rtol 1e-7): at rtol 1e-6 its swing within 0.01° on every row, each response
+    // within one output step, the peak pressure within 0.5 %, the oil volume conserved —
+    // in fewer right-hand sides (Jacobian columns included) than SDIRK2 at rtol 1e-6,
+    // whose swing error is larger (measured: 1.4e-4° against 9e-5° on the first second).
+    let end = "sim.t_end_s=2.4";
+    let (sc, reference, sr) = simulate(&[end, "sim.rtol=1e-7"]);
+    let (_, bdf, sb) = simulate(&[end, "sim.method=\"bdf\"", "sim.rtol=1e-6"]);
+    let (_, sdirk, _) = simulate(&[end, "sim.rtol=1e-6"]);
+    assert_eq!(sr.switches.len(), 2);
+    let d = max_diff_on_common_times(&swing(&reference), &swing(&bdf));
+    assert!(d < 0.01, "BDF's swing {d}° off");
+    let dt = sc.setup.output_step;
+    assert_eq!(sr.switches.len(), sb.switches.len());
+    for (x, y) in sr.switches.iter().zip(&sb.switches) {
+        let (rx, ry) = (x.response_s.unwrap(), y.response_s.unwrap());
+        assert!(
+            (rx - ry).abs() <= dt + 1e-12,
+            "{} → {}: {ry} s with BDF, {rx} s converged",
+            x.from,
+            x.to
+        );
+    }
+    let (pr, pb) = (sr.peak_pressure_mpa_g, sb.peak_pressure_mpa_g);
+    assert!((pr - pb).abs() < 0.005 * pr, "peak {pb} vs {pr} MPa");
+    assert!(sb.volume_residual_relative < 1e-9);
+    let work = |s: &Stats| s.rhs_evals + s.jacobian_evals * 16;
+    assert!(
+        work(&bdf.stats) < work(&sdirk.stats) / 2,
+        "BDF {:?}, SDIRK2 {:?}",
+        bdf.stats,
+        sdirk.stats
+    );
+}
+
+#[test]
 fn the_table_cache_gives_the_lock_cycles_of_a_fresh_load_and_tells_mechanisms_apart() {
     // A study's runs share a TableCache: a run that varies only the hydraulics takes
     // the lock cycles computed before (no new entry), one that varies the mechanism

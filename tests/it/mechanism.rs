@@ -434,3 +434,44 @@ fn the_quiet_step_gives_the_fine_steps_responses_margins_and_lifts_within_1_perc
         }
     }
 }
+
+/// `sim.method = "bdf"` in the coupled run, whose hydraulics advance one mechanical step
+/// per call with θ, θ' frozen and the BDF history carried from call to call: the scene's
+/// SDIRK2 switch responses, peak lifts and lock margins within 1 % over the first two
+/// switches (low → middle, middle → high), bit-identical on a rerun.
+#[test]
+fn bdf_in_the_coupled_run_gives_the_dirk_methods_responses_lifts_and_margins() {
+    let end = "sim.t_end_s=2.4";
+    let dirk = mechanism_scene(&[end]);
+    let bdf = mechanism_scene(&[end, "sim.method=\"bdf\""]);
+    let run = |sc: &Scene| run_scene(sc, &mut |_| true).unwrap();
+    let (ra, rb) = (run(&dirk), run(&bdf));
+    assert_eq!(rb.samples, run(&bdf).samples, "bit-identical rerun");
+    let (a, b) = (summarise_scene(&dirk, &ra), summarise_scene(&bdf, &rb));
+    assert_eq!(a.switches.len(), 2);
+    assert_eq!(a.switches.len(), b.switches.len());
+    for (x, y) in a.switches.iter().zip(&b.switches) {
+        let (rx, ry) = (x.response_s.unwrap(), y.response_s.unwrap());
+        assert!(
+            (rx - ry).abs() <= 0.01 * rx,
+            "{}→{}: {ry} s with BDF, {rx} s with SDIRK2",
+            x.from,
+            x.to
+        );
+    }
+    let (ma, mb) = (a.mechanism.unwrap(), b.mechanism.unwrap());
+    assert_eq!(ma.valve_events.len(), mb.valve_events.len());
+    for (x, y) in ma.valve_events.iter().zip(&mb.valve_events) {
+        assert!(
+            (x.peak_lift_mm - y.peak_lift_mm).abs() <= 0.01 * x.peak_lift_mm,
+            "event at {} s: peak {} mm with BDF, {} mm with SDIRK2",
+            x.t_open_s,
+            y.peak_lift_mm,
+            x.peak_lift_mm
+        );
+        if x.locked_throughout && y.locked_throughout {
+            let (mx, my) = (x.min_lock_margin_mm.unwrap(), y.min_lock_margin_mm.unwrap());
+            assert!((mx - my).abs() <= 0.01 * mx.abs(), "margin {my} vs {mx} mm");
+        }
+    }
+}

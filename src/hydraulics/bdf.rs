@@ -1,0 +1,735 @@
+//! The variable-order BDF method of [`super::Dirk`] (`Method::Bdf`): the numerical
+//! differentiation formulas of Shampine & Reichelt (*The MATLAB ODE suite*, SIAM J. Sci.
+//! Comput. 18, 1997; the `ode15s` and scipy `BDF` algorithm), orders 1–5, in the
+//! backward-difference form with quasi-constant steps.
+//!
+//! **The formula.** With the backward differences `∇ʲy` of the last steps (all on one
+//! step `h`), `γ_k = Σ_{j≤k} 1/j`, `α_k = (1 − κ_k)·γ_k` and Klopfenstein's `κ` (−0.1850,
+//! −1/9, −0.0823, −0.0415, 0 for orders 1–5: NDF, a larger stability region than BDF at
+//! orders 1–4), a step of order `k` solves
+//!
+//! ```text
+//! y₁ = y_pred + d,   y_pred = Σ_{j≤k} ∇ʲy₀,   c = h/α_k,   ψ = Σ_{1≤j≤k} γ_j ∇ʲy₀ / α_k,
+//! (I − c J) Δd = c·f(t₁, y₁) − ψ − d        (simplified Newton, J kept between steps)
+//! ```
+//!
+//! and its local error is `(κ_k γ_k + 1/(k+1))·d`, measured in the weighted RMS norm
+//! with `atol·scale_i + rtol·|y₁|` (`f64::INFINITY` scales leave quadratures out). A
+//! rejected step shrinks `h` by `max(0.2, s·err^{−1/(k+1)})`; after `k + 1` steps on one
+//! `h` the order moves to whichever of `k − 1, k, k + 1` allows the longest step (their
+//! errors from `∇ᵏy`, `d`, `∇ᵏ⁺²y`), and `h` grows by at most 10 — growth below
+//! [`MIN_GROWTH`] is not taken, so that the LU of `I − cJ` is kept. Changing `h`
+//! re-interpolates the differences (`D ← (R·U)ᵀ·D`). Newton: at most 4 iterations,
+//! stopped when `rate/(1 − rate)·‖Δd‖ < max(10ε/rtol, min(0.03, √rtol))`, given up when
+//! the rate is ≥ 1 or the remaining iterations cannot reach it; a failure with a kept
+//! Jacobian retries with a fresh one, with a fresh one it halves `h`.
+//!
+//! **Ends of an advance.** The rest of the interval is split into equal steps no longer
+//! than the controller's `h` (as the DIRK methods do), the last one ends exactly at
+//! `t_end`; a step within 1e-9 of the current `h` keeps it (and the LU): the coupled
+//! run's calls of one mechanical step each go on on one `h`. The history is kept from
+//! call to call — the coupled run freezes θ and θ' over each call, so the formula sees
+//! them as an input sampled once per mechanical step, which the error control follows —
+//! and is dropped when the system changes discontinuously ([`super::Workspace::invalidate`],
+//! a valve command): the next step restarts at order 1.
+//!
+//! **Dense output.** An accepted step hands the dense observer `y₀`, `y₁` and the
+//! derivatives of the interpolating polynomial at both ends, `p'(t₁) = Σ_{j≤k} ∇ʲy₁/(j·h)`
+//! (`f(t₁, y₁)` to the formula's accuracy, at no cost; the first step of a call takes
+//! `f(t₀, y₀)` itself), for [`super::DenseStep`]'s cubic Hermite interpolant.
+
+use nalgebra::DVector;
+
+use super::dense_lu::DenseLu;
+use super::integrator::{DenseStep, Dirk, IntegratorError, OdeSystem, Stats, Workspace};
+
+/// Highest order.
+pub const MAX_ORDER: usize = 5;
+/// Newton iterations per step before it is given up.
+const NEWTON_MAXITER: usize = 4;
+/// Smallest factor of a rejected step.
+const MIN_FACTOR: f64 = 0.2;
+/// Largest factor a step grows by.
+const MAX_FACTOR: f64 = 10.0;
+/// Growth below this factor is not taken: the LU of `I − cJ` is kept.
+pub const MIN_GROWTH: f64 = 1.2;
+/// A step within this relative distance of the current `h` is taken on it.
+const SAME_STEP: f64 = 1e-9;
+/// Relative slack when the rest of an interval is split into equal steps.
+const SPLIT_SLACK: f64 = 1e-9;
+/// Klopfenstein–Shampine's κ of orders 0–5 (the NDF).
+const KAPPA: [f64; MAX_ORDER + 1] = [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0];
+
+/// `γ_k = Σ_{j≤k} 1/j`.
+fn gamma(k: usize) -> f64 {
+    (1..=k).map(|j| 1.0 / j as f64).sum()
+}
+
+/// `α_k = (1 − κ_k)·γ_k`.
+fn alpha(k: usize) -> f64 {
+    (1.0 - KAPPA[k]) * gamma(k)
+}
+
+/// The local error constant `κ_k γ_k + 1/(k+1)`.
+fn error_constant(k: usize) -> f64 {
+    KAPPA[k] * gamma(k) + 1.0 / (k + 1) as f64
+}
+
+/// The BDF history and scratch, kept in the [`Workspace`] between calls.
+#[derive(Debug, Clone)]
+pub struct History {
+    /// `∇ʲy` of the last accepted step, `j = 0..=MAX_ORDER + 2`, on the step `h`.
+    d: Vec<DVector<f64>>,
+    /// Scratch rows of [`History::rescale`].
+    tmp: Vec<DVector<f64>>,
+    /// Current order `k`.
+    order: usize,
+    /// The step the differences are on (s).
+    h: f64,
+    /// The step the controller allows next (s, ≥ `h` unless a step was rejected).
+    h_next: f64,
+    /// Steps taken on `h` at this order.
+    equal_steps: usize,
+    /// Whether the differences hold a history (false: restart at order 1).
+    valid: bool,
+    /// LU of `I − cJ` and its `c`, with the Jacobian generation it was made from.
+    lu: Option<(f64, u64, DenseLu)>,
+    y_pred: DVector<f64>,
+    psi: DVector<f64>,
+    dd: DVector<f64>,
+    y1: DVector<f64>,
+    f: DVector<f64>,
+    g: DVector<f64>,
+    scale: Vec<f64>,
+    /// The dense output's ends ([`DenseStep`]).
+    y0: DVector<f64>,
+    f0: DVector<f64>,
+    f1: DVector<f64>,
+}
+
+impl History {
+    /// An empty history for systems of dimension `n`.
+    pub fn new(n: usize) -> Self {
+        let v = || DVector::zeros(n);
+        Self {
+            d: (0..MAX_ORDER + 3).map(|_| v()).collect(),
+            tmp: (0..MAX_ORDER + 1).map(|_| v()).collect(),
+            order: 1,
+            h: 0.0,
+            h_next: 0.0,
+            equal_steps: 0,
+            valid: false,
+            lu: None,
+            y_pred: v(),
+            psi: v(),
+            dd: v(),
+            y1: v(),
+            f: v(),
+            g: v(),
+            scale: vec![0.0; n],
+            y0: v(),
+            f0: v(),
+            f1: v(),
+        }
+    }
+
+    /// Forgets the history: the next step restarts at order 1.
+    pub fn reset(&mut self) {
+        self.valid = false;
+        self.lu = None;
+    }
+
+    /// Re-interpolates the differences of order `≤ k` from the step `h` to `factor·h`:
+    /// `D ← (R(factor)·R(1))ᵀ·D`, `R_ij = Π_{l≤i} M_lj`, `M_0j = 1`,
+    /// `M_lj = (l − 1 − factor·j)/l`.
+    fn rescale(&mut self, factor: f64) {
+        let k = self.order;
+        // R as an (k+1)² matrix, row by row.
+        let r = |f: f64| {
+            let mut m = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
+            m[0][..=k].fill(1.0);
+            for i in 1..=k {
+                let (above, row) = m.split_at_mut(i);
+                for (j, (x, &up)) in row[0]
+                    .iter_mut()
+                    .zip(&above[i - 1])
+                    .enumerate()
+                    .take(k + 1)
+                    .skip(1)
+                {
+                    *x = up * ((i as f64 - 1.0 - f * j as f64) / i as f64);
+                }
+            }
+            m
+        };
+        let (rf, u) = (r(factor), r(1.0));
+        // New D_j = Σ_i (R·U)_ij·D_i, into the scratch rows, then swapped in.
+        for (j, out) in self.tmp.iter_mut().enumerate().take(k + 1) {
+            out.fill(0.0);
+            for (i, d) in self.d.iter().enumerate().take(k + 1) {
+                let ru: f64 = (0..=k).map(|l| rf[i][l] * u[l][j]).sum();
+                out.axpy(ru, d, 1.0);
+            }
+        }
+        for (d, t) in self.d.iter_mut().zip(self.tmp.iter_mut()).take(k + 1) {
+            std::mem::swap(d, t);
+        }
+        self.h *= factor;
+        self.equal_steps = 0;
+    }
+}
+
+/// The weighted RMS norm of `v` with the scales `scale` (an infinite scale: left out).
+fn norm(v: &DVector<f64>, scale: &[f64]) -> f64 {
+    let n = v.len().max(1);
+    ((0..v.len()).map(|i| (v[i] / scale[i]).powi(2)).sum::<f64>() / n as f64).sqrt()
+}
+
+impl Dirk {
+    /// [`Dirk::advance_dense`]'s work for `Method::Bdf` (module docs).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn advance_bdf<S: OdeSystem>(
+        &self,
+        sys: &S,
+        t0: f64,
+        y: &mut DVector<f64>,
+        t_end: f64,
+        h: &mut f64,
+        stats: &mut Stats,
+        w: &mut Workspace,
+        mut observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
+    ) -> Result<bool, IntegratorError> {
+        let span = t_end - t0;
+        if span <= 0.0 {
+            return Ok(true);
+        }
+        let n = sys.dim();
+        let newton_tol = (10.0 * f64::EPSILON / self.rtol).max(0.03f64.min(self.rtol.sqrt()));
+        let mut t = t0;
+        if !w.bdf.valid {
+            // Restart at order 1 from y and f(t, y).
+            let hh = h.max(self.h_min);
+            sys.rhs(t, y, &mut w.bdf.f);
+            stats.rhs_evals += 1;
+            let b = &mut w.bdf;
+            b.d[0].copy_from(y);
+            b.d[1].copy_from(&b.f);
+            b.d[1] *= hh;
+            b.order = 1;
+            b.h = hh;
+            b.h_next = hh;
+            b.equal_steps = 0;
+            b.lu = None;
+            b.valid = true;
+            if observe.is_some() {
+                b.f0.copy_from(&b.f);
+            }
+        } else if observe.is_some() {
+            sys.rhs(t, y, &mut w.bdf.f0);
+            stats.rhs_evals += 1;
+        }
+        while t < t_end {
+            // The rest of the interval in equal steps no longer than the allowed one.
+            let rest = t_end - t;
+            let allowed = w.bdf.h_next.max(self.h_min);
+            let pieces = (rest / allowed * (1.0 - SPLIT_SLACK)).ceil().max(1.0);
+            let last = pieces <= 1.0;
+            let step = if last { rest } else { rest / pieces };
+            if ((step - w.bdf.h) / w.bdf.h).abs() > SAME_STEP {
+                w.bdf.rescale(step / w.bdf.h);
+            }
+            if w.bdf.h < self.h_min {
+                *h = w.bdf.h;
+                return Err(IntegratorError::StepTooSmall {
+                    t,
+                    h_min: self.h_min,
+                });
+            }
+            let t_new = if last { t_end } else { t + w.bdf.h };
+            let (converged, iterations) = self.bdf_solve(sys, t_new, stats, w, newton_tol);
+            let b = &mut w.bdf;
+            let k = b.order;
+            if !converged {
+                stats.rejected += 1;
+                stats.newton_failures += 1;
+                b.rescale(0.5);
+                b.h_next = b.h;
+                continue;
+            }
+            let safety =
+                0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iterations) as f64;
+            for i in 0..n {
+                b.scale[i] = self.atol * sys.tolerance_scale(i) + self.rtol * b.y1[i].abs();
+            }
+            let error = error_constant(k) * norm(&b.dd, &b.scale);
+            if error > 1.0 {
+                stats.rejected += 1;
+                let factor = (safety * error.powf(-1.0 / (k as f64 + 1.0))).max(MIN_FACTOR);
+                b.rescale(factor);
+                b.h_next = b.h;
+                continue;
+            }
+            if let Some(index) = b.y1.iter().position(|v| !v.is_finite()) {
+                return Err(IntegratorError::NonFinite { t: t_new, index });
+            }
+            // Accepted: D_{k+2} = d − D_{k+1}, D_{k+1} = d, D_i += D_{i+1} downwards.
+            stats.steps += 1;
+            b.equal_steps += 1;
+            if observe.is_some() {
+                b.y0.copy_from(&b.d[0]);
+            }
+            let (lo, hi) = b.d.split_at_mut(k + 2);
+            hi[0].copy_from(&b.dd);
+            hi[0] -= &lo[k + 1];
+            lo[k + 1].copy_from(&b.dd);
+            for i in (0..=k).rev() {
+                let (a, c) = b.d.split_at_mut(i + 1);
+                a[i] += &c[0];
+            }
+            y.copy_from(&b.d[0]);
+            let t_start = t;
+            t = t_new;
+            if let Some(obs) = observe.as_mut() {
+                b.f1.fill(0.0);
+                for j in 1..=k {
+                    b.f1.axpy(1.0 / (j as f64 * b.h), &b.d[j], 1.0);
+                }
+                let go_on = obs(&DenseStep {
+                    t0: t_start,
+                    t1: t,
+                    y0: &b.y0,
+                    f0: &b.f0,
+                    y1: y,
+                    f1: &b.f1,
+                });
+                std::mem::swap(&mut b.f0, &mut b.f1);
+                if !go_on {
+                    *h = b.h_next;
+                    return Ok(false);
+                }
+            }
+            if b.equal_steps < k + 1 {
+                continue;
+            }
+            // The order that allows the longest next step.
+            let lower = if k > 1 {
+                error_constant(k - 1) * norm(&b.d[k], &b.scale)
+            } else {
+                f64::INFINITY
+            };
+            let higher = if k < MAX_ORDER {
+                error_constant(k + 1) * norm(&b.d[k + 2], &b.scale)
+            } else {
+                f64::INFINITY
+            };
+            let factors = [lower, error, higher]
+                .iter()
+                .enumerate()
+                .map(|(i, &e)| {
+                    if e == 0.0 {
+                        f64::INFINITY
+                    } else {
+                        e.powf(-1.0 / (k + i) as f64)
+                    }
+                })
+                .collect::<Vec<_>>();
+            let (best, &fmax) = factors
+                .iter()
+                .enumerate()
+                .fold(
+                    (1, &factors[1]),
+                    |acc, (i, f)| if *f > *acc.1 { (i, f) } else { acc },
+                );
+            let new_order = k + best - 1;
+            if new_order != k {
+                b.order = new_order;
+                b.equal_steps = 0;
+            }
+            let factor = (safety * fmax).min(MAX_FACTOR);
+            if factor < 1.0 {
+                b.rescale(factor);
+                b.h_next = b.h;
+            } else if factor >= MIN_GROWTH {
+                // Taken at the next step's start (where the interval may cut it anyway).
+                b.h_next = b.h * factor;
+                b.equal_steps = 0;
+            } else {
+                b.h_next = b.h;
+            }
+        }
+        *h = w.bdf.h_next;
+        Ok(true)
+    }
+
+    /// [`Dirk::step`] for BDF: one step of order 1 from a fresh history, whose first
+    /// difference is `h·f(t, y)` — the θ-method `y₁ = y + h((1 − θ)f(t, y) + θ f(t + h, y₁))`
+    /// with `θ = 1/α₁ = 1/1.185`; `(y₁, error norm)` or `None` when Newton failed.
+    pub(super) fn bdf_first_step<S: OdeSystem>(
+        &self,
+        sys: &S,
+        t: f64,
+        y: &DVector<f64>,
+        h: f64,
+        stats: &mut Stats,
+    ) -> Option<(DVector<f64>, f64)> {
+        let n = sys.dim();
+        let mut w = Workspace::new(n);
+        let newton_tol = (10.0 * f64::EPSILON / self.rtol).max(0.03f64.min(self.rtol.sqrt()));
+        sys.rhs(t, y, &mut w.bdf.f);
+        stats.rhs_evals += 1;
+        let b = &mut w.bdf;
+        b.d[0].copy_from(y);
+        b.d[1].copy_from(&b.f);
+        b.d[1] *= h;
+        (b.order, b.h, b.h_next, b.valid) = (1, h, h, true);
+        let (converged, _) = self.bdf_solve(sys, t + h, stats, &mut w, newton_tol);
+        if !converged {
+            stats.newton_failures += 1;
+            return None;
+        }
+        let b = &mut w.bdf;
+        for i in 0..n {
+            b.scale[i] = self.atol * sys.tolerance_scale(i) + self.rtol * b.y1[i].abs();
+        }
+        let error = error_constant(1) * norm(&b.dd, &b.scale);
+        Some((b.y1.clone(), error))
+    }
+
+    /// The Newton iteration of one BDF step to `t_new` (module docs) into `w.bdf.y1` and
+    /// `w.bdf.dd`; whether it converged and in how many iterations. A failure with a kept
+    /// Jacobian retries with a fresh one.
+    fn bdf_solve<S: OdeSystem>(
+        &self,
+        sys: &S,
+        t_new: f64,
+        stats: &mut Stats,
+        w: &mut Workspace,
+        newton_tol: f64,
+    ) -> (bool, usize) {
+        let n = sys.dim();
+        let k = w.bdf.order;
+        let c = w.bdf.h / alpha(k);
+        {
+            let b = &mut w.bdf;
+            b.y_pred.fill(0.0);
+            b.psi.fill(0.0);
+            for j in 0..=k {
+                b.y_pred += &b.d[j];
+            }
+            for j in 1..=k {
+                b.psi.axpy(gamma(j) / alpha(k), &b.d[j], 1.0);
+            }
+            for i in 0..n {
+                b.scale[i] = self.atol * sys.tolerance_scale(i) + self.rtol * b.y_pred[i].abs();
+            }
+        }
+        let mut fresh = false;
+        loop {
+            if !w.j_valid {
+                sys.jacobian(t_new, &w.bdf.y_pred, &mut w.j);
+                w.generation += 1;
+                stats.jacobian_evals += 1;
+                w.j_valid = true;
+                fresh = true;
+            }
+            let generation = w.generation;
+            if w.bdf
+                .lu
+                .as_ref()
+                .is_none_or(|(lc, lg, _)| *lc != c || *lg != generation)
+            {
+                w.bdf.lu = Some((c, generation, DenseLu::shifted(1.0, -c, &w.j)));
+                stats.lu_decompositions += 1;
+            }
+            let b = &mut w.bdf;
+            let Some((_, _, lu)) = &b.lu else {
+                return (false, 0);
+            };
+            b.y1.copy_from(&b.y_pred);
+            b.dd.fill(0.0);
+            let mut converged = false;
+            let mut previous: Option<f64> = None;
+            let mut iterations = 0;
+            for it in 0..NEWTON_MAXITER {
+                iterations = it + 1;
+                sys.rhs(t_new, &b.y1, &mut b.f);
+                stats.rhs_evals += 1;
+                stats.newton_iterations += 1;
+                if b.f.iter().any(|v| !v.is_finite()) {
+                    break;
+                }
+                for i in 0..n {
+                    b.g[i] = c * b.f[i] - b.psi[i] - b.dd[i];
+                }
+                if !lu.solve_mut(&mut b.g) {
+                    break;
+                }
+                let dy = norm(&b.g, &b.scale);
+                let rate = previous.map(|p| dy / p);
+                if let Some(r) = rate
+                    && (r >= 1.0
+                        || r.powi((NEWTON_MAXITER - it) as i32) / (1.0 - r) * dy > newton_tol)
+                {
+                    break;
+                }
+                b.y1 += &b.g;
+                b.dd += &b.g;
+                if dy == 0.0 || rate.is_some_and(|r| r / (1.0 - r) * dy < newton_tol) {
+                    converged = true;
+                    break;
+                }
+                previous = Some(dy);
+            }
+            if converged || fresh {
+                return (converged, iterations);
+            }
+            // A kept Jacobian: retry with a fresh one.
+            w.j_valid = false;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::DMatrix;
+
+    use super::*;
+    use crate::hydraulics::Method;
+
+    /// Linear oscillator: (cos t, −sin t) from (1, 0).
+    struct Osc;
+    impl OdeSystem for Osc {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+        }
+        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
+            j.copy_from(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]));
+        }
+    }
+
+    /// Prothero–Robinson: y' = λ(y − sin t) + cos t, exact y = sin t.
+    struct Pr(f64);
+    impl OdeSystem for Pr {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+            dy[0] = self.0 * (y[0] - t.sin()) + t.cos();
+        }
+        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
+            j[(0, 0)] = self.0;
+        }
+    }
+
+    fn bdf(rtol: f64) -> Dirk {
+        Dirk {
+            method: Method::Bdf,
+            rtol,
+            atol: rtol,
+            ..Dirk::default()
+        }
+    }
+
+    fn osc_error(y: &DVector<f64>, t: f64) -> f64 {
+        ((y[0] - t.cos()).powi(2) + (y[1] + t.sin()).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn the_constants_are_the_ndf_ones() {
+        // The error constants κ_k γ_k + 1/(k+1) of the NDF (Shampine & Reichelt; scipy's
+        // BDF has the same), and γ, α of order 2.
+        let want = [-0.1850 + 0.5, -1.0 / 9.0 * 1.5 + 1.0 / 3.0];
+        assert!((error_constant(1) - want[0]).abs() < 1e-15);
+        assert!((error_constant(2) - want[1]).abs() < 1e-15);
+        assert!(
+            (error_constant(5) - 1.0 / 6.0).abs() < 1e-15,
+            "order 5 is plain BDF"
+        );
+        assert!((gamma(2) - 1.5).abs() < 1e-15);
+        assert!((alpha(2) - (1.0 + 1.0 / 9.0) * 1.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rescaling_the_differences_of_a_polynomial_is_exact() {
+        // D_j = ∇ʲp(t₀) on the step h for a polynomial of degree ≤ k: re-interpolated to
+        // factor·h they are the differences on that step (the interpolant is p itself).
+        let p = |t: f64| 1.0 - 2.0 * t + 0.5 * t * t - 0.25 * t * t * t;
+        let differences = |h: f64, k: usize| -> Vec<f64> {
+            // ∇ʲp(0) from p(0), p(−h), …, p(−k h).
+            let mut v: Vec<f64> = (0..=k).map(|i| p(-(i as f64) * h)).collect();
+            let mut out = vec![v[0]];
+            for _ in 0..k {
+                v = v.windows(2).map(|w| w[0] - w[1]).collect();
+                out.push(v[0]);
+            }
+            out
+        };
+        for k in [3, 4, 5] {
+            for factor in [0.3, 0.5, 2.0, 7.5] {
+                let mut hist = History::new(1);
+                (hist.order, hist.h) = (k, 0.1);
+                for (j, d) in differences(0.1, k).into_iter().enumerate() {
+                    hist.d[j][0] = d;
+                }
+                hist.rescale(factor);
+                assert!((hist.h - 0.1 * factor).abs() < 1e-15);
+                for (j, want) in differences(0.1 * factor, k).into_iter().enumerate() {
+                    assert!(
+                        (hist.d[j][0] - want).abs() < 1e-10 * want.abs().max(1.0),
+                        "order {k}, factor {factor}: ∇{j} = {} vs {want}",
+                        hist.d[j][0]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_first_step_is_first_order() {
+        // One step from a fresh history, first order on fixed steps.
+        let s = bdf(1e-8);
+        let mut errs = Vec::new();
+        for k in 0..4 {
+            let n = 50 * (1 << k);
+            let h = 1.0 / n as f64;
+            let mut y = DVector::from_vec(vec![1.0, 0.0]);
+            let mut st = Stats::default();
+            for i in 0..n {
+                y = s.step(&Osc, i as f64 * h, &y, h, &mut st).unwrap().0;
+            }
+            errs.push(osc_error(&y, 1.0));
+        }
+        for w in errs.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!(
+                (order - 1.0).abs() < 0.1,
+                "observed order {order} ({errs:?})"
+            );
+        }
+        // From a fresh history (∇y₀ = h·f₀) the order-1 formula is the θ-method with
+        // θ = 1/α₁: y₁ = y₀ + h((1 − θ) f₀ + θ f₁). On the linear y' = −(y − sin t) + cos t
+        // Newton solves it exactly.
+        let (y0, h) = (2.0, 0.5);
+        let (y1, _) = s
+            .step(
+                &Pr(-1.0),
+                0.0,
+                &DVector::from_vec(vec![y0]),
+                h,
+                &mut Stats::default(),
+            )
+            .unwrap();
+        let theta = 1.0 / alpha(1);
+        let f0 = -(y0 - 0.0) + 1.0;
+        let want =
+            (y0 + h * (1.0 - theta) * f0 + h * theta * (h.sin() + h.cos())) / (1.0 + h * theta);
+        assert!((y1[0] - want).abs() < 1e-9, "{} vs {want}", y1[0]);
+    }
+
+    #[test]
+    fn the_tolerance_controls_the_error_and_the_order_rises() {
+        let mut last = f64::INFINITY;
+        for rtol in [1e-4, 1e-6, 1e-8] {
+            let mut y = DVector::from_vec(vec![1.0, 0.0]);
+            let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
+            bdf(rtol)
+                .advance_with(&Osc, 0.0, &mut y, 5.0, &mut h, &mut st, &mut w)
+                .unwrap();
+            let e = osc_error(&y, 5.0);
+            assert!(e < last / 10.0, "rtol {rtol}: {e} vs {last}");
+            assert!(e < 300.0 * rtol, "rtol {rtol}: {e}");
+            // A smooth problem is taken at a high order: far fewer steps than a
+            // second-order method would need (h ~ rtol^(1/3)).
+            assert!(
+                (w.bdf.order >= 3) && (st.steps as f64) < 20.0 * rtol.powf(-1.0 / 3.0),
+                "rtol {rtol}: order {}, {st:?}",
+                w.bdf.order
+            );
+            last = e;
+        }
+    }
+
+    #[test]
+    fn a_very_stiff_problem_is_followed_at_the_smooth_solutions_pace() {
+        let s = Dirk {
+            atol: 1e-10,
+            ..bdf(1e-8)
+        };
+        let mut y = DVector::from_vec(vec![0.0]);
+        let (mut h, mut st) = (1e-3, Stats::default());
+        s.advance(&Pr(-1e9), 0.0, &mut y, 2.0, &mut h, &mut st)
+            .unwrap();
+        assert!((y[0] - 2f64.sin()).abs() < 1e-8, "{}", y[0]);
+        assert!(st.steps < 5_000, "{st:?}");
+    }
+
+    #[test]
+    fn calls_of_one_short_interval_each_keep_the_step_and_the_lu() {
+        // The coupled run's pattern: an advance per 1 ms. The history and h go on from
+        // call to call, so the factorisations are a small fraction of the calls, and
+        // the result is as accurate as one advance over the whole span.
+        let s = bdf(1e-6);
+        let (mut y, mut h, mut st, mut w) = (
+            DVector::from_vec(vec![1.0, 0.0]),
+            1e-4,
+            Stats::default(),
+            Workspace::new(2),
+        );
+        let calls = 5_000;
+        for i in 0..calls {
+            let (t0, t1) = (i as f64 * 1e-3, (i + 1) as f64 * 1e-3);
+            s.advance_with(&Osc, t0, &mut y, t1, &mut h, &mut st, &mut w)
+                .unwrap();
+        }
+        assert!(osc_error(&y, 5.0) < 1e-4, "{}", osc_error(&y, 5.0));
+        // (An order change changes c = h/α_k too: measured 625.)
+        assert!(
+            st.lu_decompositions < calls / 5,
+            "{} factorisations in {calls} calls",
+            st.lu_decompositions
+        );
+        // After an invalidation the next call restarts at order 1 and stays accurate.
+        w.invalidate();
+        s.advance_with(&Osc, 5.0, &mut y, 5.5, &mut h, &mut st, &mut w)
+            .unwrap();
+        assert!(osc_error(&y, 5.5) < 1e-4);
+    }
+
+    #[test]
+    fn the_dense_output_interpolates_to_the_tolerance() {
+        let s = bdf(1e-6);
+        let mut y_a = DVector::from_vec(vec![1.0, 0.0]);
+        let (mut h_a, mut st_a) = (1e-3, Stats::default());
+        s.advance(&Osc, 0.0, &mut y_a, 10.0, &mut h_a, &mut st_a)
+            .unwrap();
+        let mut y = DVector::from_vec(vec![1.0, 0.0]);
+        let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
+        let (mut t_last, mut steps, mut worst_mid, mut worst_end) = (0.0, 0u64, 0f64, 0f64);
+        let mut out = DVector::zeros(2);
+        let done = s
+            .advance_dense(&Osc, 0.0, &mut y, 10.0, &mut h, &mut st, &mut w, &mut |d| {
+                assert_eq!(d.t0, t_last, "the steps join");
+                t_last = d.t1;
+                steps += 1;
+                for f in [0.25, 0.5, 0.75] {
+                    let t = d.t0 + f * (d.t1 - d.t0);
+                    d.at(t, &mut out);
+                    worst_mid = worst_mid.max(osc_error(&out, t));
+                }
+                worst_end = worst_end.max(osc_error(d.y1, d.t1));
+                true
+            })
+            .unwrap();
+        assert!(done);
+        assert_eq!(y, y_a, "the observer changes no step");
+        assert_eq!(steps, st_a.steps);
+        assert!(
+            worst_mid < 3.0 * worst_end.max(1e-6),
+            "interpolant {worst_mid:e} against the steps' ends {worst_end:e}"
+        );
+    }
+}
