@@ -41,7 +41,25 @@
 use nalgebra::DVector;
 
 use super::dense_lu::DenseLu;
-use super::integrator::{DenseStep, Dirk, IntegratorError, OdeSystem, Stats, Workspace};
+use super::ode::{DenseStep, IntegratorError, KeptJacobian, OdeSystem, Stats};
+
+/// The tolerances and limits of a BDF advance (from [`super::Dirk`]'s).
+#[derive(Debug, Clone, Copy)]
+pub struct Settings {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance (times each component's tolerance scale).
+    pub atol: f64,
+    /// Smallest step before giving up (s).
+    pub h_min: f64,
+}
+
+impl Settings {
+    /// Newton's tolerance `max(10ε/rtol, min(0.03, √rtol))` (module docs).
+    fn newton_tolerance(&self) -> f64 {
+        (10.0 * f64::EPSILON / self.rtol).max(0.03f64.min(self.rtol.sqrt()))
+    }
+}
 
 /// Highest order.
 pub const MAX_ORDER: usize = 5;
@@ -185,307 +203,305 @@ fn norm(v: &DVector<f64>, scale: &[f64]) -> f64 {
     ((0..v.len()).map(|i| (v[i] / scale[i]).powi(2)).sum::<f64>() / n as f64).sqrt()
 }
 
-impl Dirk {
-    /// [`Dirk::advance_dense`]'s work for `Method::Bdf` (module docs).
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn advance_bdf<S: OdeSystem>(
-        &self,
-        sys: &S,
-        t0: f64,
-        y: &mut DVector<f64>,
-        t_end: f64,
-        h: &mut f64,
-        stats: &mut Stats,
-        w: &mut Workspace,
-        mut observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
-    ) -> Result<bool, IntegratorError> {
-        let span = t_end - t0;
-        if span <= 0.0 {
-            return Ok(true);
-        }
-        let n = sys.dim();
-        let newton_tol = (10.0 * f64::EPSILON / self.rtol).max(0.03f64.min(self.rtol.sqrt()));
-        let mut t = t0;
-        if !w.bdf.valid {
-            // Restart at order 1 from y and f(t, y).
-            let hh = h.max(self.h_min);
-            sys.rhs(t, y, &mut w.bdf.f);
-            stats.rhs_evals += 1;
-            let b = &mut w.bdf;
-            b.d[0].copy_from(y);
-            b.d[1].copy_from(&b.f);
-            b.d[1] *= hh;
-            b.order = 1;
-            b.h = hh;
-            b.h_next = hh;
-            b.equal_steps = 0;
-            b.lu = None;
-            b.valid = true;
-            if observe.is_some() {
-                b.f0.copy_from(&b.f);
-            }
-        } else if observe.is_some() {
-            sys.rhs(t, y, &mut w.bdf.f0);
-            stats.rhs_evals += 1;
-        }
-        while t < t_end {
-            // The rest of the interval in equal steps no longer than the allowed one.
-            let rest = t_end - t;
-            let allowed = w.bdf.h_next.max(self.h_min);
-            let pieces = (rest / allowed * (1.0 - SPLIT_SLACK)).ceil().max(1.0);
-            let last = pieces <= 1.0;
-            let step = if last { rest } else { rest / pieces };
-            if ((step - w.bdf.h) / w.bdf.h).abs() > SAME_STEP {
-                w.bdf.rescale(step / w.bdf.h);
-            }
-            if w.bdf.h < self.h_min {
-                *h = w.bdf.h;
-                return Err(IntegratorError::StepTooSmall {
-                    t,
-                    h_min: self.h_min,
-                });
-            }
-            let t_new = if last { t_end } else { t + w.bdf.h };
-            let (converged, iterations) = self.bdf_solve(sys, t_new, stats, w, newton_tol);
-            let b = &mut w.bdf;
-            let k = b.order;
-            if !converged {
-                stats.rejected += 1;
-                stats.newton_failures += 1;
-                b.rescale(0.5);
-                b.h_next = b.h;
-                continue;
-            }
-            let safety =
-                0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iterations) as f64;
-            for i in 0..n {
-                b.scale[i] = self.atol * sys.tolerance_scale(i) + self.rtol * b.y1[i].abs();
-            }
-            let error = error_constant(k) * norm(&b.dd, &b.scale);
-            if error > 1.0 {
-                stats.rejected += 1;
-                let factor = (safety * error.powf(-1.0 / (k as f64 + 1.0))).max(MIN_FACTOR);
-                b.rescale(factor);
-                b.h_next = b.h;
-                continue;
-            }
-            if let Some(index) = b.y1.iter().position(|v| !v.is_finite()) {
-                return Err(IntegratorError::NonFinite { t: t_new, index });
-            }
-            // Accepted: D_{k+2} = d − D_{k+1}, D_{k+1} = d, D_i += D_{i+1} downwards.
-            stats.steps += 1;
-            b.equal_steps += 1;
-            if observe.is_some() {
-                b.y0.copy_from(&b.d[0]);
-            }
-            let (lo, hi) = b.d.split_at_mut(k + 2);
-            hi[0].copy_from(&b.dd);
-            hi[0] -= &lo[k + 1];
-            lo[k + 1].copy_from(&b.dd);
-            for i in (0..=k).rev() {
-                let (a, c) = b.d.split_at_mut(i + 1);
-                a[i] += &c[0];
-            }
-            y.copy_from(&b.d[0]);
-            let t_start = t;
-            t = t_new;
-            if let Some(obs) = observe.as_mut() {
-                b.f1.fill(0.0);
-                for j in 1..=k {
-                    b.f1.axpy(1.0 / (j as f64 * b.h), &b.d[j], 1.0);
-                }
-                let go_on = obs(&DenseStep {
-                    t0: t_start,
-                    t1: t,
-                    y0: &b.y0,
-                    f0: &b.f0,
-                    y1: y,
-                    f1: &b.f1,
-                });
-                std::mem::swap(&mut b.f0, &mut b.f1);
-                if !go_on {
-                    *h = b.h_next;
-                    return Ok(false);
-                }
-            }
-            if b.equal_steps < k + 1 {
-                continue;
-            }
-            // The order that allows the longest next step.
-            let lower = if k > 1 {
-                error_constant(k - 1) * norm(&b.d[k], &b.scale)
-            } else {
-                f64::INFINITY
-            };
-            let higher = if k < MAX_ORDER {
-                error_constant(k + 1) * norm(&b.d[k + 2], &b.scale)
-            } else {
-                f64::INFINITY
-            };
-            let factors = [lower, error, higher]
-                .iter()
-                .enumerate()
-                .map(|(i, &e)| {
-                    if e == 0.0 {
-                        f64::INFINITY
-                    } else {
-                        e.powf(-1.0 / (k + i) as f64)
-                    }
-                })
-                .collect::<Vec<_>>();
-            let (best, &fmax) = factors
-                .iter()
-                .enumerate()
-                .fold(
-                    (1, &factors[1]),
-                    |acc, (i, f)| if *f > *acc.1 { (i, f) } else { acc },
-                );
-            let new_order = k + best - 1;
-            if new_order != k {
-                b.order = new_order;
-                b.equal_steps = 0;
-            }
-            let factor = (safety * fmax).min(MAX_FACTOR);
-            if factor < 1.0 {
-                b.rescale(factor);
-                b.h_next = b.h;
-            } else if factor >= MIN_GROWTH {
-                // Taken at the next step's start (where the interval may cut it anyway).
-                b.h_next = b.h * factor;
-                b.equal_steps = 0;
-            } else {
-                b.h_next = b.h;
-            }
-        }
-        *h = w.bdf.h_next;
-        Ok(true)
+/// [`super::Dirk::advance_dense`]'s work for `Method::Bdf` (module docs): advances `y`
+/// over `(t0, t_end)` from the step `*h` (updated to the next one), with the kept
+/// Jacobian `jac` and the history `b`; hands every accepted step to `observe`.
+#[allow(clippy::too_many_arguments)]
+pub fn advance<S: OdeSystem>(
+    set: &Settings,
+    sys: &S,
+    (t0, t_end): (f64, f64),
+    y: &mut DVector<f64>,
+    h: &mut f64,
+    stats: &mut Stats,
+    jac: &mut KeptJacobian,
+    b: &mut History,
+    mut observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
+) -> Result<bool, IntegratorError> {
+    let span = t_end - t0;
+    if span <= 0.0 {
+        return Ok(true);
     }
-
-    /// [`Dirk::step`] for BDF: one step of order 1 from a fresh history, whose first
-    /// difference is `h·f(t, y)` — the θ-method `y₁ = y + h((1 − θ)f(t, y) + θ f(t + h, y₁))`
-    /// with `θ = 1/α₁ = 1/1.185`; `(y₁, error norm)` or `None` when Newton failed.
-    pub(super) fn bdf_first_step<S: OdeSystem>(
-        &self,
-        sys: &S,
-        t: f64,
-        y: &DVector<f64>,
-        h: f64,
-        stats: &mut Stats,
-    ) -> Option<(DVector<f64>, f64)> {
-        let n = sys.dim();
-        let mut w = Workspace::new(n);
-        let newton_tol = (10.0 * f64::EPSILON / self.rtol).max(0.03f64.min(self.rtol.sqrt()));
-        sys.rhs(t, y, &mut w.bdf.f);
+    let n = sys.dim();
+    let newton_tol = set.newton_tolerance();
+    let mut t = t0;
+    if !b.valid {
+        // Restart at order 1 from y and f(t, y).
+        let hh = h.max(set.h_min);
+        sys.rhs(t, y, &mut b.f);
         stats.rhs_evals += 1;
-        let b = &mut w.bdf;
         b.d[0].copy_from(y);
         b.d[1].copy_from(&b.f);
-        b.d[1] *= h;
-        (b.order, b.h, b.h_next, b.valid) = (1, h, h, true);
-        let (converged, _) = self.bdf_solve(sys, t + h, stats, &mut w, newton_tol);
-        if !converged {
-            stats.newton_failures += 1;
-            return None;
+        b.d[1] *= hh;
+        b.order = 1;
+        b.h = hh;
+        b.h_next = hh;
+        b.equal_steps = 0;
+        b.lu = None;
+        b.valid = true;
+        if observe.is_some() {
+            b.f0.copy_from(&b.f);
         }
-        let b = &mut w.bdf;
-        for i in 0..n {
-            b.scale[i] = self.atol * sys.tolerance_scale(i) + self.rtol * b.y1[i].abs();
-        }
-        let error = error_constant(1) * norm(&b.dd, &b.scale);
-        Some((b.y1.clone(), error))
+    } else if observe.is_some() {
+        sys.rhs(t, y, &mut b.f0);
+        stats.rhs_evals += 1;
     }
-
-    /// The Newton iteration of one BDF step to `t_new` (module docs) into `w.bdf.y1` and
-    /// `w.bdf.dd`; whether it converged and in how many iterations. A failure with a kept
-    /// Jacobian retries with a fresh one.
-    fn bdf_solve<S: OdeSystem>(
-        &self,
-        sys: &S,
-        t_new: f64,
-        stats: &mut Stats,
-        w: &mut Workspace,
-        newton_tol: f64,
-    ) -> (bool, usize) {
-        let n = sys.dim();
-        let k = w.bdf.order;
-        let c = w.bdf.h / alpha(k);
-        {
-            let b = &mut w.bdf;
-            b.y_pred.fill(0.0);
-            b.psi.fill(0.0);
-            for j in 0..=k {
-                b.y_pred += &b.d[j];
-            }
+    while t < t_end {
+        // The rest of the interval in equal steps no longer than the allowed one.
+        let rest = t_end - t;
+        let allowed = b.h_next.max(set.h_min);
+        let pieces = (rest / allowed * (1.0 - SPLIT_SLACK)).ceil().max(1.0);
+        let last = pieces <= 1.0;
+        let step = if last { rest } else { rest / pieces };
+        if ((step - b.h) / b.h).abs() > SAME_STEP {
+            b.rescale(step / b.h);
+        }
+        if b.h < set.h_min {
+            *h = b.h;
+            return Err(IntegratorError::StepTooSmall {
+                t,
+                h_min: set.h_min,
+            });
+        }
+        let t_new = if last { t_end } else { t + b.h };
+        let (converged, iterations) = solve(set, sys, t_new, stats, jac, b, newton_tol);
+        let k = b.order;
+        if !converged {
+            stats.rejected += 1;
+            stats.newton_failures += 1;
+            b.rescale(0.5);
+            b.h_next = b.h;
+            continue;
+        }
+        let safety =
+            0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iterations) as f64;
+        for i in 0..n {
+            b.scale[i] = set.atol * sys.tolerance_scale(i) + set.rtol * b.y1[i].abs();
+        }
+        let error = error_constant(k) * norm(&b.dd, &b.scale);
+        // (A non-finite estimate is a rejection too.)
+        if !(error <= 1.0) {
+            stats.rejected += 1;
+            let factor = (safety * error.powf(-1.0 / (k as f64 + 1.0))).max(MIN_FACTOR);
+            b.rescale(factor);
+            b.h_next = b.h;
+            continue;
+        }
+        if let Some(index) = b.y1.iter().position(|v| !v.is_finite()) {
+            return Err(IntegratorError::NonFinite { t: t_new, index });
+        }
+        // Accepted: D_{k+2} = d − D_{k+1}, D_{k+1} = d, D_i += D_{i+1} downwards.
+        stats.steps += 1;
+        b.equal_steps += 1;
+        if observe.is_some() {
+            b.y0.copy_from(&b.d[0]);
+        }
+        let (lo, hi) = b.d.split_at_mut(k + 2);
+        hi[0].copy_from(&b.dd);
+        hi[0] -= &lo[k + 1];
+        lo[k + 1].copy_from(&b.dd);
+        for i in (0..=k).rev() {
+            let (a, c) = b.d.split_at_mut(i + 1);
+            a[i] += &c[0];
+        }
+        y.copy_from(&b.d[0]);
+        let t_start = t;
+        t = t_new;
+        if let Some(obs) = observe.as_mut() {
+            b.f1.fill(0.0);
             for j in 1..=k {
-                b.psi.axpy(gamma(j) / alpha(k), &b.d[j], 1.0);
+                b.f1.axpy(1.0 / (j as f64 * b.h), &b.d[j], 1.0);
+            }
+            let go_on = obs(&DenseStep {
+                t0: t_start,
+                t1: t,
+                y0: &b.y0,
+                f0: &b.f0,
+                y1: y,
+                f1: &b.f1,
+            });
+            std::mem::swap(&mut b.f0, &mut b.f1);
+            if !go_on {
+                *h = b.h_next;
+                return Ok(false);
+            }
+        }
+        if b.equal_steps < k + 1 {
+            continue;
+        }
+        // The order that allows the longest next step.
+        let lower = if k > 1 {
+            error_constant(k - 1) * norm(&b.d[k], &b.scale)
+        } else {
+            f64::INFINITY
+        };
+        let higher = if k < MAX_ORDER {
+            error_constant(k + 1) * norm(&b.d[k + 2], &b.scale)
+        } else {
+            f64::INFINITY
+        };
+        let factors = [lower, error, higher]
+            .iter()
+            .enumerate()
+            .map(|(i, &e)| {
+                if e == 0.0 {
+                    f64::INFINITY
+                } else {
+                    e.powf(-1.0 / (k + i) as f64)
+                }
+            })
+            .collect::<Vec<_>>();
+        let (best, &fmax) = factors
+            .iter()
+            .enumerate()
+            .fold(
+                (1, &factors[1]),
+                |acc, (i, f)| if *f > *acc.1 { (i, f) } else { acc },
+            );
+        let new_order = k + best - 1;
+        if new_order != k {
+            b.order = new_order;
+            b.equal_steps = 0;
+        }
+        let factor = (safety * fmax).min(MAX_FACTOR);
+        if factor < 1.0 {
+            b.rescale(factor);
+            b.h_next = b.h;
+        } else if factor >= MIN_GROWTH {
+            // Taken at the next step's start (where the interval may cut it anyway).
+            b.h_next = b.h * factor;
+            b.equal_steps = 0;
+        } else {
+            b.h_next = b.h;
+        }
+    }
+    *h = b.h_next;
+    Ok(true)
+}
+
+/// [`super::Dirk::step`] for BDF: one step of order 1 from a fresh history, whose first
+/// difference is `h·f(t, y)` — the θ-method `y₁ = y + h((1 − θ)f(t, y) + θ f(t + h, y₁))`
+/// with `θ = 1/α₁ = 1/1.185`; `(y₁, error norm)` or `None` when Newton failed.
+pub fn first_step<S: OdeSystem>(
+    set: &Settings,
+    sys: &S,
+    t: f64,
+    y: &DVector<f64>,
+    h: f64,
+    stats: &mut Stats,
+) -> Option<(DVector<f64>, f64)> {
+    let n = sys.dim();
+    let (mut jac, mut b) = (KeptJacobian::new(n), History::new(n));
+    sys.rhs(t, y, &mut b.f);
+    stats.rhs_evals += 1;
+    b.d[0].copy_from(y);
+    b.d[1].copy_from(&b.f);
+    b.d[1] *= h;
+    (b.order, b.h, b.h_next, b.valid) = (1, h, h, true);
+    let (converged, _) = solve(
+        set,
+        sys,
+        t + h,
+        stats,
+        &mut jac,
+        &mut b,
+        set.newton_tolerance(),
+    );
+    if !converged {
+        stats.newton_failures += 1;
+        return None;
+    }
+    for i in 0..n {
+        b.scale[i] = set.atol * sys.tolerance_scale(i) + set.rtol * b.y1[i].abs();
+    }
+    let error = error_constant(1) * norm(&b.dd, &b.scale);
+    Some((b.y1, error))
+}
+
+/// The Newton iteration of one BDF step to `t_new` (module docs) into `b.y1` and `b.dd`;
+/// whether it converged and in how many iterations. A failure with a kept Jacobian
+/// retries with a fresh one.
+fn solve<S: OdeSystem>(
+    set: &Settings,
+    sys: &S,
+    t_new: f64,
+    stats: &mut Stats,
+    jac: &mut KeptJacobian,
+    b: &mut History,
+    newton_tol: f64,
+) -> (bool, usize) {
+    let n = sys.dim();
+    let k = b.order;
+    let c = b.h / alpha(k);
+    {
+        b.y_pred.fill(0.0);
+        b.psi.fill(0.0);
+        for j in 0..=k {
+            b.y_pred += &b.d[j];
+        }
+        for j in 1..=k {
+            b.psi.axpy(gamma(j) / alpha(k), &b.d[j], 1.0);
+        }
+        for i in 0..n {
+            b.scale[i] = set.atol * sys.tolerance_scale(i) + set.rtol * b.y_pred[i].abs();
+        }
+    }
+    let mut fresh = false;
+    loop {
+        if !jac.valid {
+            jac.refresh(sys, t_new, &b.y_pred, stats);
+            fresh = true;
+        }
+        let generation = jac.generation;
+        if b.lu
+            .as_ref()
+            .is_none_or(|(lc, lg, _)| *lc != c || *lg != generation)
+        {
+            b.lu = Some((c, generation, DenseLu::shifted(1.0, -c, &jac.j)));
+            stats.lu_decompositions += 1;
+        }
+        let Some((_, _, lu)) = &b.lu else {
+            return (false, 0);
+        };
+        b.y1.copy_from(&b.y_pred);
+        b.dd.fill(0.0);
+        let mut converged = false;
+        let mut previous: Option<f64> = None;
+        let mut iterations = 0;
+        for it in 0..NEWTON_MAXITER {
+            iterations = it + 1;
+            sys.rhs(t_new, &b.y1, &mut b.f);
+            stats.rhs_evals += 1;
+            stats.newton_iterations += 1;
+            if b.f.iter().any(|v| !v.is_finite()) {
+                break;
             }
             for i in 0..n {
-                b.scale[i] = self.atol * sys.tolerance_scale(i) + self.rtol * b.y_pred[i].abs();
+                b.g[i] = c * b.f[i] - b.psi[i] - b.dd[i];
             }
-        }
-        let mut fresh = false;
-        loop {
-            if !w.j_valid {
-                sys.jacobian(t_new, &w.bdf.y_pred, &mut w.j);
-                w.generation += 1;
-                stats.jacobian_evals += 1;
-                w.j_valid = true;
-                fresh = true;
+            if !lu.solve_mut(&mut b.g) {
+                break;
             }
-            let generation = w.generation;
-            if w.bdf
-                .lu
-                .as_ref()
-                .is_none_or(|(lc, lg, _)| *lc != c || *lg != generation)
+            let dy = norm(&b.g, &b.scale);
+            let rate = previous.map(|p| dy / p);
+            if let Some(r) = rate
+                && (r >= 1.0 || r.powi((NEWTON_MAXITER - it) as i32) / (1.0 - r) * dy > newton_tol)
             {
-                w.bdf.lu = Some((c, generation, DenseLu::shifted(1.0, -c, &w.j)));
-                stats.lu_decompositions += 1;
+                break;
             }
-            let b = &mut w.bdf;
-            let Some((_, _, lu)) = &b.lu else {
-                return (false, 0);
-            };
-            b.y1.copy_from(&b.y_pred);
-            b.dd.fill(0.0);
-            let mut converged = false;
-            let mut previous: Option<f64> = None;
-            let mut iterations = 0;
-            for it in 0..NEWTON_MAXITER {
-                iterations = it + 1;
-                sys.rhs(t_new, &b.y1, &mut b.f);
-                stats.rhs_evals += 1;
-                stats.newton_iterations += 1;
-                if b.f.iter().any(|v| !v.is_finite()) {
-                    break;
-                }
-                for i in 0..n {
-                    b.g[i] = c * b.f[i] - b.psi[i] - b.dd[i];
-                }
-                if !lu.solve_mut(&mut b.g) {
-                    break;
-                }
-                let dy = norm(&b.g, &b.scale);
-                let rate = previous.map(|p| dy / p);
-                if let Some(r) = rate
-                    && (r >= 1.0
-                        || r.powi((NEWTON_MAXITER - it) as i32) / (1.0 - r) * dy > newton_tol)
-                {
-                    break;
-                }
-                b.y1 += &b.g;
-                b.dd += &b.g;
-                if dy == 0.0 || rate.is_some_and(|r| r / (1.0 - r) * dy < newton_tol) {
-                    converged = true;
-                    break;
-                }
-                previous = Some(dy);
+            b.y1 += &b.g;
+            b.dd += &b.g;
+            if dy == 0.0 || rate.is_some_and(|r| r / (1.0 - r) * dy < newton_tol) {
+                converged = true;
+                break;
             }
-            if converged || fresh {
-                return (converged, iterations);
-            }
-            // A kept Jacobian: retry with a fresh one.
-            w.j_valid = false;
+            previous = Some(dy);
         }
+        if converged || fresh {
+            return (converged, iterations);
+        }
+        // A kept Jacobian: retry with a fresh one.
+        jac.valid = false;
     }
 }
 
@@ -494,7 +510,6 @@ mod tests {
     use nalgebra::DMatrix;
 
     use super::*;
-    use crate::hydraulics::Method;
 
     /// Linear oscillator: (cos t, −sin t) from (1, 0).
     struct Osc;
@@ -525,13 +540,17 @@ mod tests {
         }
     }
 
-    fn bdf(rtol: f64) -> Dirk {
-        Dirk {
-            method: Method::Bdf,
+    fn bdf(rtol: f64) -> Settings {
+        Settings {
             rtol,
             atol: rtol,
-            ..Dirk::default()
+            h_min: 1e-14,
         }
+    }
+
+    /// A fresh Jacobian and history for systems of dimension `n`.
+    fn fresh(n: usize) -> (KeptJacobian, History) {
+        (KeptJacobian::new(n), History::new(n))
     }
 
     fn osc_error(y: &DVector<f64>, t: f64) -> f64 {
@@ -599,7 +618,9 @@ mod tests {
             let mut y = DVector::from_vec(vec![1.0, 0.0]);
             let mut st = Stats::default();
             for i in 0..n {
-                y = s.step(&Osc, i as f64 * h, &y, h, &mut st).unwrap().0;
+                y = first_step(&s, &Osc, i as f64 * h, &y, h, &mut st)
+                    .unwrap()
+                    .0;
             }
             errs.push(osc_error(&y, 1.0));
         }
@@ -614,15 +635,8 @@ mod tests {
         // θ = 1/α₁: y₁ = y₀ + h((1 − θ) f₀ + θ f₁). On the linear y' = −(y − sin t) + cos t
         // Newton solves it exactly.
         let (y0, h) = (2.0, 0.5);
-        let (y1, _) = s
-            .step(
-                &Pr(-1.0),
-                0.0,
-                &DVector::from_vec(vec![y0]),
-                h,
-                &mut Stats::default(),
-            )
-            .unwrap();
+        let y_start = DVector::from_vec(vec![y0]);
+        let (y1, _) = first_step(&s, &Pr(-1.0), 0.0, &y_start, h, &mut Stats::default()).unwrap();
         let theta = 1.0 / alpha(1);
         let f0 = -(y0 - 0.0) + 1.0;
         let want =
@@ -635,19 +649,28 @@ mod tests {
         let mut last = f64::INFINITY;
         for rtol in [1e-4, 1e-6, 1e-8] {
             let mut y = DVector::from_vec(vec![1.0, 0.0]);
-            let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
-            bdf(rtol)
-                .advance_with(&Osc, 0.0, &mut y, 5.0, &mut h, &mut st, &mut w)
-                .unwrap();
+            let (mut h, mut st, (mut jac, mut hist)) = (1e-3, Stats::default(), fresh(2));
+            advance(
+                &bdf(rtol),
+                &Osc,
+                (0.0, 5.0),
+                &mut y,
+                &mut h,
+                &mut st,
+                &mut jac,
+                &mut hist,
+                None,
+            )
+            .unwrap();
             let e = osc_error(&y, 5.0);
             assert!(e < last / 10.0, "rtol {rtol}: {e} vs {last}");
             assert!(e < 300.0 * rtol, "rtol {rtol}: {e}");
             // A smooth problem is taken at a high order: far fewer steps than a
             // second-order method would need (h ~ rtol^(1/3)).
             assert!(
-                (w.bdf.order >= 3) && (st.steps as f64) < 20.0 * rtol.powf(-1.0 / 3.0),
+                (hist.order >= 3) && (st.steps as f64) < 20.0 * rtol.powf(-1.0 / 3.0),
                 "rtol {rtol}: order {}, {st:?}",
-                w.bdf.order
+                hist.order
             );
             last = e;
         }
@@ -655,14 +678,24 @@ mod tests {
 
     #[test]
     fn a_very_stiff_problem_is_followed_at_the_smooth_solutions_pace() {
-        let s = Dirk {
+        let s = Settings {
             atol: 1e-10,
             ..bdf(1e-8)
         };
         let mut y = DVector::from_vec(vec![0.0]);
-        let (mut h, mut st) = (1e-3, Stats::default());
-        s.advance(&Pr(-1e9), 0.0, &mut y, 2.0, &mut h, &mut st)
-            .unwrap();
+        let (mut h, mut st, (mut jac, mut hist)) = (1e-3, Stats::default(), fresh(1));
+        advance(
+            &s,
+            &Pr(-1e9),
+            (0.0, 2.0),
+            &mut y,
+            &mut h,
+            &mut st,
+            &mut jac,
+            &mut hist,
+            None,
+        )
+        .unwrap();
         assert!((y[0] - 2f64.sin()).abs() < 1e-8, "{}", y[0]);
         assert!(st.steps < 5_000, "{st:?}");
     }
@@ -673,17 +706,23 @@ mod tests {
         // call to call, so the factorisations are a small fraction of the calls, and
         // the result is as accurate as one advance over the whole span.
         let s = bdf(1e-6);
-        let (mut y, mut h, mut st, mut w) = (
-            DVector::from_vec(vec![1.0, 0.0]),
-            1e-4,
-            Stats::default(),
-            Workspace::new(2),
-        );
+        let (mut y, mut h, mut st) = (DVector::from_vec(vec![1.0, 0.0]), 1e-4, Stats::default());
+        let (mut jac, mut hist) = fresh(2);
         let calls = 5_000;
         for i in 0..calls {
             let (t0, t1) = (i as f64 * 1e-3, (i + 1) as f64 * 1e-3);
-            s.advance_with(&Osc, t0, &mut y, t1, &mut h, &mut st, &mut w)
-                .unwrap();
+            advance(
+                &s,
+                &Osc,
+                (t0, t1),
+                &mut y,
+                &mut h,
+                &mut st,
+                &mut jac,
+                &mut hist,
+                None,
+            )
+            .unwrap();
         }
         assert!(osc_error(&y, 5.0) < 1e-4, "{}", osc_error(&y, 5.0));
         // (An order change changes c = h/α_k too: measured 625.)
@@ -692,10 +731,21 @@ mod tests {
             "{} factorisations in {calls} calls",
             st.lu_decompositions
         );
-        // After an invalidation the next call restarts at order 1 and stays accurate.
-        w.invalidate();
-        s.advance_with(&Osc, 5.0, &mut y, 5.5, &mut h, &mut st, &mut w)
-            .unwrap();
+        // After a reset (a valve command) the next call restarts at order 1 and stays
+        // accurate.
+        hist.reset();
+        advance(
+            &s,
+            &Osc,
+            (5.0, 5.5),
+            &mut y,
+            &mut h,
+            &mut st,
+            &mut jac,
+            &mut hist,
+            None,
+        )
+        .unwrap();
         assert!(osc_error(&y, 5.5) < 1e-4);
     }
 
@@ -703,27 +753,47 @@ mod tests {
     fn the_dense_output_interpolates_to_the_tolerance() {
         let s = bdf(1e-6);
         let mut y_a = DVector::from_vec(vec![1.0, 0.0]);
-        let (mut h_a, mut st_a) = (1e-3, Stats::default());
-        s.advance(&Osc, 0.0, &mut y_a, 10.0, &mut h_a, &mut st_a)
-            .unwrap();
+        let (mut h_a, mut st_a, (mut jac_a, mut hist_a)) = (1e-3, Stats::default(), fresh(2));
+        advance(
+            &s,
+            &Osc,
+            (0.0, 10.0),
+            &mut y_a,
+            &mut h_a,
+            &mut st_a,
+            &mut jac_a,
+            &mut hist_a,
+            None,
+        )
+        .unwrap();
         let mut y = DVector::from_vec(vec![1.0, 0.0]);
-        let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
+        let (mut h, mut st, (mut jac, mut hist)) = (1e-3, Stats::default(), fresh(2));
         let (mut t_last, mut steps, mut worst_mid, mut worst_end) = (0.0, 0u64, 0f64, 0f64);
         let mut out = DVector::zeros(2);
-        let done = s
-            .advance_dense(&Osc, 0.0, &mut y, 10.0, &mut h, &mut st, &mut w, &mut |d| {
-                assert_eq!(d.t0, t_last, "the steps join");
-                t_last = d.t1;
-                steps += 1;
-                for f in [0.25, 0.5, 0.75] {
-                    let t = d.t0 + f * (d.t1 - d.t0);
-                    d.at(t, &mut out);
-                    worst_mid = worst_mid.max(osc_error(&out, t));
-                }
-                worst_end = worst_end.max(osc_error(d.y1, d.t1));
-                true
-            })
-            .unwrap();
+        let mut observe = |d: &DenseStep<'_>| {
+            assert_eq!(d.t0, t_last, "the steps join");
+            t_last = d.t1;
+            steps += 1;
+            for f in [0.25, 0.5, 0.75] {
+                let t = d.t0 + f * (d.t1 - d.t0);
+                d.at(t, &mut out);
+                worst_mid = worst_mid.max(osc_error(&out, t));
+            }
+            worst_end = worst_end.max(osc_error(d.y1, d.t1));
+            true
+        };
+        let done = advance(
+            &s,
+            &Osc,
+            (0.0, 10.0),
+            &mut y,
+            &mut h,
+            &mut st,
+            &mut jac,
+            &mut hist,
+            Some(&mut observe),
+        )
+        .unwrap();
         assert!(done);
         assert_eq!(y, y_a, "the observer changes no step");
         assert_eq!(steps, st_a.steps);

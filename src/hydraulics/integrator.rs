@@ -9,8 +9,9 @@
 //! * `Sdirk2` — Alexander's two-stage second-order SDIRK, γ = 1 − 1/√2, embedded first
 //!   order (`ŷ = y + h K1`);
 //! * `Bdf` — not a DIRK method: the variable-order (1–5) BDF of Shampine & Reichelt
-//!   (NDF form, `ode15s`, scipy's `BDF`), in [`super::bdf`], which shares this module's
-//!   interface, workspace (Jacobian, statistics) and dense-output observer.
+//!   (NDF form, `ode15s`, scipy's `BDF`), in the module `hydraulics::bdf`, which shares
+//!   this module's interface, workspace (Jacobian, statistics) and dense-output observer
+//!   (`hydraulics::ode`).
 //!
 //! ```text
 //! Z_i = y + h Σ_{j<i} a_ij K_j + hγ f(t + c_i h, Z_i),   K_i = (Z_i − base_i)/(hγ)
@@ -46,61 +47,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::bdf::History;
+use super::bdf::{self, History};
 use super::dense_lu::DenseLu;
-
-/// An ODE `y' = f(t, y)` with its Jacobian.
-pub trait OdeSystem {
-    /// Dimension of the state.
-    fn dim(&self) -> usize;
-    /// Right-hand side `f(t, y)` into `dy`.
-    fn rhs(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>);
-    /// Jacobian `∂f/∂y` into `j` (dim × dim).
-    fn jacobian(&self, t: f64, y: &DVector<f64>, j: &mut DMatrix<f64>);
-    /// Typical magnitude of component `i`: its absolute tolerance is `atol·scale`.
-    /// `f64::INFINITY` leaves a component out of the error norm (quadratures that do not
-    /// feed back). Default 1.
-    fn tolerance_scale(&self, _i: usize) -> f64 {
-        1.0
-    }
-}
-
-/// A forward-difference Jacobian of `sys.rhs` into `j`, with the increment
-/// `δ_k = √ε·max(|y_k|, s_k)` scaled by the component's typical magnitude `s_k` (its
-/// tolerance scale). Components with an infinite scale are quadratures that nothing
-/// depends on: their columns are zero. Costs one right-hand side per other component;
-/// `f0` is `rhs(t, y)`, already evaluated.
-pub fn difference_jacobian<S: OdeSystem + ?Sized>(
-    sys: &S,
-    t: f64,
-    y: &DVector<f64>,
-    f0: &DVector<f64>,
-    j: &mut DMatrix<f64>,
-) {
-    let n = sys.dim();
-    let mut yp = y.clone();
-    let mut fp = DVector::zeros(n);
-    let sqrt_eps = f64::EPSILON.sqrt();
-    for k in 0..n {
-        let s = sys.tolerance_scale(k);
-        if s.is_infinite() {
-            // A quadrature: nothing depends on it.
-            for i in 0..n {
-                j[(i, k)] = 0.0;
-            }
-            continue;
-        }
-        let typical = if s.is_finite() { s } else { 1.0 };
-        let delta = sqrt_eps * y[k].abs().max(typical);
-        yp[k] = y[k] + delta;
-        let d = yp[k] - y[k];
-        sys.rhs(t, &yp, &mut fp);
-        for i in 0..n {
-            j[(i, k)] = (fp[i] - f0[i]) / d;
-        }
-        yp[k] = y[k];
-    }
-}
+use super::ode::KeptJacobian;
+pub use super::ode::{DenseStep, IntegratorError, OdeSystem, Stats, difference_jacobian};
 
 /// The DIRK method.
 #[derive(
@@ -113,7 +63,7 @@ pub enum Method {
     /// Alexander's SDIRK2.
     Sdirk2,
     /// Variable-order (1–5) BDF in the NDF form of Shampine & Reichelt (`ode15s`, scipy's
-    /// `BDF`), [`super::bdf`].
+    /// `BDF`; the module `hydraulics::bdf`, docs/model.md).
     Bdf,
 }
 
@@ -228,54 +178,13 @@ impl Default for Dirk {
     }
 }
 
-/// Counters of the work done.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-pub struct Stats {
-    /// Accepted steps.
-    pub steps: u64,
-    /// Rejected steps (error too large or Newton failed).
-    pub rejected: u64,
-    /// Right-hand side evaluations.
-    pub rhs_evals: u64,
-    /// Jacobian evaluations.
-    pub jacobian_evals: u64,
-    /// LU decompositions.
-    pub lu_decompositions: u64,
-    /// Newton iterations.
-    pub newton_iterations: u64,
-    /// Newton solves that did not converge.
-    pub newton_failures: u64,
-}
-
-/// Why an advance stopped early.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum IntegratorError {
-    /// The step fell below `h_min`.
-    #[error("step size fell below {h_min:e} s at t = {t} s")]
-    StepTooSmall {
-        /// Time reached (s).
-        t: f64,
-        /// The limit.
-        h_min: f64,
-    },
-    /// A state became NaN or infinite.
-    #[error("state component {index} became non-finite at t = {t} s")]
-    NonFinite {
-        /// Time (s).
-        t: f64,
-        /// Component.
-        index: usize,
-    },
-}
-
 impl Workspace {
     /// A workspace for systems of dimension `n`.
     pub fn new(n: usize) -> Self {
         Self {
-            j: DMatrix::zeros(n, n),
+            jac: KeptJacobian::new(n),
             lu: None,
             j_fresh: false,
-            j_valid: false,
             ks: (0..4).map(|_| DVector::zeros(n)).collect(),
             z: DVector::zeros(n),
             f: DVector::zeros(n),
@@ -288,7 +197,6 @@ impl Workspace {
             y0: DVector::zeros(n),
             f0: DVector::zeros(n),
             eta: 1.0,
-            generation: 0,
             bdf: History::new(n),
         }
     }
@@ -297,13 +205,13 @@ impl Workspace {
     /// it is kept while Newton converges), and its generation (incremented at each new
     /// evaluation: a cache of anything derived from it is valid while it is unchanged).
     pub fn jacobian(&self) -> Option<(&DMatrix<f64>, u64)> {
-        self.j_valid.then_some((&self.j, self.generation))
+        self.jac.valid.then_some((&self.jac.j, self.jac.generation))
     }
 
     /// Forgets the Jacobian (call after the system changed discontinuously, e.g. a new
     /// valve command): the next step evaluates a new one, and BDF restarts at order 1.
     pub fn invalidate(&mut self) {
-        self.j_valid = false;
+        self.jac.valid = false;
         self.lu = None;
         self.bdf.reset();
     }
@@ -351,10 +259,9 @@ const SPLIT_SLACK: f64 = 1e-9;
 /// retries the same step with a fresh one.
 #[derive(Clone)]
 pub struct Workspace {
-    pub(super) j: DMatrix<f64>,
+    jac: KeptJacobian,
     lu: Option<(f64, DenseLu)>,
     j_fresh: bool,
-    pub(super) j_valid: bool,
     ks: Vec<DVector<f64>>,
     z: DVector<f64>,
     f: DVector<f64>,
@@ -372,12 +279,20 @@ pub struct Workspace {
     /// Newton's last estimated `η = θ/(1 − θ)` (contraction θ), for the first
     /// iteration's convergence test of the next stage.
     eta: f64,
-    pub(super) generation: u64,
     /// BDF's history ([`super::bdf`]).
-    pub(super) bdf: History,
+    bdf: History,
 }
 
 impl Dirk {
+    /// The tolerances and limits BDF takes from these settings.
+    fn bdf_settings(&self) -> bdf::Settings {
+        bdf::Settings {
+            rtol: self.rtol,
+            atol: self.atol,
+            h_min: self.h_min,
+        }
+    }
+
     /// One step of size `h` from `(t, y)`. Returns `(y₁, error norm)` or `None` when a
     /// Newton solve failed.
     pub fn step<S: OdeSystem>(
@@ -389,7 +304,7 @@ impl Dirk {
         stats: &mut Stats,
     ) -> Option<(DVector<f64>, f64)> {
         if self.method == Method::Bdf {
-            return self.bdf_first_step(sys, t, y, h, stats);
+            return bdf::first_step(&self.bdf_settings(), sys, t, y, h, stats);
         }
         let n = sys.dim();
         let mut w = Workspace::new(n);
@@ -411,16 +326,13 @@ impl Dirk {
         let tab = self.method.tableau()?;
         let n = sys.dim();
         let hg = h * tab.gamma;
-        if !w.j_valid {
-            sys.jacobian(t, y, &mut w.j);
-            w.generation += 1;
-            stats.jacobian_evals += 1;
-            w.j_valid = true;
+        if !w.jac.valid {
+            w.jac.refresh(sys, t, y, stats);
             w.j_fresh = true;
             w.lu = None;
         }
         if w.lu.as_ref().is_none_or(|(hl, _)| *hl != h) {
-            w.lu = Some((h, DenseLu::shifted(1.0, -hg, &w.j)));
+            w.lu = Some((h, DenseLu::shifted(1.0, -hg, &w.jac.j)));
             stats.lu_decompositions += 1;
         }
         let (_, lu) = w.lu.take()?;
@@ -603,7 +515,20 @@ impl Dirk {
         mut observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
     ) -> Result<bool, IntegratorError> {
         let Some(tab) = self.method.tableau() else {
-            return self.advance_bdf(sys, t0, y, t_end, h, stats, w, observe);
+            let Workspace {
+                jac, bdf: history, ..
+            } = w;
+            return bdf::advance(
+                &self.bdf_settings(),
+                sys,
+                (t0, t_end),
+                y,
+                h,
+                stats,
+                jac,
+                history,
+                observe,
+            );
         };
         let mut t = t0;
         let expo = -1.0 / f64::from(tab.embedded_order + 1);
@@ -626,7 +551,7 @@ impl Dirk {
             let pieces = (rest / hh * (1.0 - SPLIT_SLACK)).ceil().max(1.0);
             let last = pieces <= 1.0;
             let step = if last { rest } else { rest / pieces };
-            let stale = !w.j_fresh && w.j_valid;
+            let stale = !w.j_fresh && w.jac.valid;
             let iterations = stats.newton_iterations;
             let result = self.step_with(sys, t, y, step, stats, w);
             if stats.newton_iterations - iterations > 2 * SLOW_NEWTON {
@@ -700,46 +625,6 @@ impl Dirk {
         }
         *h = hh;
         Ok(true)
-    }
-}
-
-/// One accepted step of [`Dirk::advance_dense`]: its ends and the state and its
-/// derivative there. Both methods are stiffly accurate (`y₁` is the last stage, whose
-/// `K` is `f(t₁, y₁)` to Newton's tolerance), so the derivatives cost nothing.
-#[derive(Debug, Clone, Copy)]
-pub struct DenseStep<'a> {
-    /// Start of the step (s).
-    pub t0: f64,
-    /// End of the step (s).
-    pub t1: f64,
-    /// State at `t0`.
-    pub y0: &'a DVector<f64>,
-    /// `f(t0, y0)`.
-    pub f0: &'a DVector<f64>,
-    /// State at `t1`.
-    pub y1: &'a DVector<f64>,
-    /// `f(t1, y1)`.
-    pub f1: &'a DVector<f64>,
-}
-
-impl DenseStep<'_> {
-    /// The state at `t` (within the step) into `out`: the cubic Hermite interpolant
-    /// `y(s) = (2s³ − 3s² + 1)·y₀ + (s³ − 2s² + s)·h·f₀ + (3s² − 2s³)·y₁ + (s³ − s²)·h·f₁`,
-    /// `s = (t − t₀)/h`, third order (its error `h⁴·y⁽⁴⁾/384` at most, below the
-    /// methods' local error `O(h³)`); exactly `y₁` at `t₁`.
-    pub fn at(&self, t: f64, out: &mut DVector<f64>) {
-        let h = self.t1 - self.t0;
-        if t >= self.t1 || h <= 0.0 {
-            out.copy_from(self.y1);
-            return;
-        }
-        let s = ((t - self.t0) / h).max(0.0);
-        let (s2, s3) = (s * s, s * s * s);
-        let (a0, b0) = (2.0 * s3 - 3.0 * s2 + 1.0, (s3 - 2.0 * s2 + s) * h);
-        let (a1, b1) = (3.0 * s2 - 2.0 * s3, (s3 - s2) * h);
-        for k in 0..out.len() {
-            out[k] = a0 * self.y0[k] + b0 * self.f0[k] + a1 * self.y1[k] + b1 * self.f1[k];
-        }
     }
 }
 

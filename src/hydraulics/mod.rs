@@ -12,8 +12,9 @@
 //! * [`Circuit`] — everything connected, with [`Layout`] of its states;
 //! * [`Actuator`] — the circuit advanced one mechanical step at a time with the rotor's
 //!   θ, θ' given (the coupled model's interface);
-//! * [`Dirk`] — the L-stable stiff integrators (ESDIRK3, SDIRK2), with [`DenseLu`] for
-//!   their small Newton matrices.
+//! * [`Dirk`] — the stiff integrators: the L-stable DIRK methods ESDIRK3 and SDIRK2,
+//!   and a variable-order BDF (`bdf`), with [`DenseLu`] for their small Newton matrices
+//!   and what they share in `ode` ([`OdeSystem`], [`Stats`], [`DenseStep`]).
 
 mod actuator;
 mod bdf;
@@ -24,6 +25,7 @@ mod dense_lu;
 mod fluid;
 mod integrator;
 mod leakage;
+mod ode;
 mod orifice;
 mod port_c;
 mod rotor;

@@ -1,0 +1,178 @@
+//! What the integrators share ([`super::Dirk`]'s DIRK methods and [`super::bdf`]'s BDF):
+//! the ODE interface ([`OdeSystem`]) with a forward-difference Jacobian
+//! ([`difference_jacobian`]), the Jacobian kept between steps ([`KeptJacobian`]), the
+//! work counters ([`Stats`]), why an advance stops ([`IntegratorError`]), and an accepted
+//! step for the dense output ([`DenseStep`], a cubic Hermite interpolant
+//! `y(s) = (2s³ − 3s² + 1)·y₀ + (s³ − 2s² + s)·h·f₀ + (3s² − 2s³)·y₁ + (s³ − s²)·h·f₁`).
+
+use nalgebra::{DMatrix, DVector};
+
+/// An ODE `y' = f(t, y)` with its Jacobian.
+pub trait OdeSystem {
+    /// Dimension of the state.
+    fn dim(&self) -> usize;
+    /// Right-hand side `f(t, y)` into `dy`.
+    fn rhs(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>);
+    /// Jacobian `∂f/∂y` into `j` (dim × dim).
+    fn jacobian(&self, t: f64, y: &DVector<f64>, j: &mut DMatrix<f64>);
+    /// Typical magnitude of component `i`: its absolute tolerance is `atol·scale`.
+    /// `f64::INFINITY` leaves a component out of the error norm (quadratures that do not
+    /// feed back). Default 1.
+    fn tolerance_scale(&self, _i: usize) -> f64 {
+        1.0
+    }
+}
+
+/// A forward-difference Jacobian of `sys.rhs` into `j`, with the increment
+/// `δ_k = √ε·max(|y_k|, s_k)` scaled by the component's typical magnitude `s_k` (its
+/// tolerance scale). Components with an infinite scale are quadratures that nothing
+/// depends on: their columns are zero. Costs one right-hand side per other component;
+/// `f0` is `rhs(t, y)`, already evaluated.
+pub fn difference_jacobian<S: OdeSystem + ?Sized>(
+    sys: &S,
+    t: f64,
+    y: &DVector<f64>,
+    f0: &DVector<f64>,
+    j: &mut DMatrix<f64>,
+) {
+    let n = sys.dim();
+    let mut yp = y.clone();
+    let mut fp = DVector::zeros(n);
+    let sqrt_eps = f64::EPSILON.sqrt();
+    for k in 0..n {
+        let s = sys.tolerance_scale(k);
+        if s.is_infinite() {
+            // A quadrature: nothing depends on it.
+            for i in 0..n {
+                j[(i, k)] = 0.0;
+            }
+            continue;
+        }
+        let typical = if s.is_finite() { s } else { 1.0 };
+        let delta = sqrt_eps * y[k].abs().max(typical);
+        yp[k] = y[k] + delta;
+        let d = yp[k] - y[k];
+        sys.rhs(t, &yp, &mut fp);
+        for i in 0..n {
+            j[(i, k)] = (fp[i] - f0[i]) / d;
+        }
+        yp[k] = y[k];
+    }
+}
+
+/// The Jacobian kept between steps and calls (a stale Jacobian only slows Newton; it
+/// does not change the solution), with its generation: incremented at each new
+/// evaluation, so that a cache of anything derived from it is valid while it is
+/// unchanged.
+#[derive(Debug, Clone)]
+pub struct KeptJacobian {
+    pub(super) j: DMatrix<f64>,
+    pub(super) valid: bool,
+    pub(super) generation: u64,
+}
+
+impl KeptJacobian {
+    /// No Jacobian yet, for systems of dimension `n`.
+    pub fn new(n: usize) -> Self {
+        Self {
+            j: DMatrix::zeros(n, n),
+            valid: false,
+            generation: 0,
+        }
+    }
+
+    /// Evaluates a new Jacobian at `(t, y)`.
+    pub(super) fn refresh<S: OdeSystem>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        y: &DVector<f64>,
+        stats: &mut Stats,
+    ) {
+        sys.jacobian(t, y, &mut self.j);
+        self.generation += 1;
+        stats.jacobian_evals += 1;
+        self.valid = true;
+    }
+}
+
+/// Counters of the work done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct Stats {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected steps (error too large or Newton failed).
+    pub rejected: u64,
+    /// Right-hand side evaluations.
+    pub rhs_evals: u64,
+    /// Jacobian evaluations.
+    pub jacobian_evals: u64,
+    /// LU decompositions.
+    pub lu_decompositions: u64,
+    /// Newton iterations.
+    pub newton_iterations: u64,
+    /// Newton solves that did not converge.
+    pub newton_failures: u64,
+}
+
+/// Why an advance stopped early.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IntegratorError {
+    /// The step fell below `h_min`.
+    #[error("step size fell below {h_min:e} s at t = {t} s")]
+    StepTooSmall {
+        /// Time reached (s).
+        t: f64,
+        /// The limit.
+        h_min: f64,
+    },
+    /// A state became NaN or infinite.
+    #[error("state component {index} became non-finite at t = {t} s")]
+    NonFinite {
+        /// Time (s).
+        t: f64,
+        /// Component.
+        index: usize,
+    },
+}
+
+/// One accepted step of [`super::Dirk::advance_dense`]: its ends and the state and its
+/// derivative there. The DIRK methods are stiffly accurate (`y₁` is the last stage, whose
+/// `K` is `f(t₁, y₁)` to Newton's tolerance) and BDF's derivative is its interpolating
+/// polynomial's (`f(t₁, y₁)` to the formula's accuracy), so the derivatives cost nothing.
+#[derive(Debug, Clone, Copy)]
+pub struct DenseStep<'a> {
+    /// Start of the step (s).
+    pub t0: f64,
+    /// End of the step (s).
+    pub t1: f64,
+    /// State at `t0`.
+    pub y0: &'a DVector<f64>,
+    /// `f(t0, y0)`.
+    pub f0: &'a DVector<f64>,
+    /// State at `t1`.
+    pub y1: &'a DVector<f64>,
+    /// `f(t1, y1)`.
+    pub f1: &'a DVector<f64>,
+}
+
+impl DenseStep<'_> {
+    /// The state at `t` (within the step) into `out`: the cubic Hermite interpolant
+    /// `y(s) = (2s³ − 3s² + 1)·y₀ + (s³ − 2s² + s)·h·f₀ + (3s² − 2s³)·y₁ + (s³ − s²)·h·f₁`,
+    /// `s = (t − t₀)/h`, third order (its error `h⁴·y⁽⁴⁾/384` at most, below the
+    /// methods' local error `O(h³)`); exactly `y₁` at `t₁`.
+    pub fn at(&self, t: f64, out: &mut DVector<f64>) {
+        let h = self.t1 - self.t0;
+        if t >= self.t1 || h <= 0.0 {
+            out.copy_from(self.y1);
+            return;
+        }
+        let s = ((t - self.t0) / h).max(0.0);
+        let (s2, s3) = (s * s, s * s * s);
+        let (a0, b0) = (2.0 * s3 - 3.0 * s2 + 1.0, (s3 - 2.0 * s2 + s) * h);
+        let (a1, b1) = (3.0 * s2 - 2.0 * s3, (s3 - s2) * h);
+        for k in 0..out.len() {
+            out[k] = a0 * self.y0[k] + b0 * self.f0[k] + a1 * self.y1[k] + b1 * self.f1[k];
+        }
+    }
+}
