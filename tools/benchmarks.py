@@ -326,12 +326,16 @@ def studies(vvl, tmp, quick):
     """Section 5: sweep throughput on 1 and 2 threads; tolerance study per sample."""
     sweep = [vvl, "sweep", SCENE, "--set", "sim.t_end_s=2.4", "--vary",
              "hydraulics.supply_pressure_mpa_g=0.15..0.3:8", "--quiet"]
-    walls = {}
-    for threads in [1, 2]:
-        out = os.path.join(tmp, f"sweep{threads}.csv")
-        if os.path.exists(out):
-            os.remove(out)
-        walls[threads] = best_wall(sweep + ["--threads", str(threads), "--out", out], 1 if quick else 2)[0]
+    # 1 and 2 threads alternating, the best of each: the host's speed drifts within
+    # minutes, and a ratio of two runs minutes apart measured the drift (2.46x once).
+    walls = {1: math.inf, 2: math.inf}
+    for _ in range(1 if quick else 3):
+        for threads in [1, 2]:
+            out = os.path.join(tmp, f"sweep{threads}.csv")
+            if os.path.exists(out):
+                os.remove(out)
+            wall = best_wall(sweep + ["--threads", str(threads), "--out", out], 1)[0]
+            walls[threads] = min(walls[threads], wall)
     tolerance = {}
     for schedule, samples in [("scene", 4 if quick else 20), ("every-switch", 6 if quick else 60)]:
         out = os.path.join(tmp, f"tol-{schedule}.json")
@@ -492,7 +496,8 @@ def main():
     L.append("## Studies\n")
     w1, w2 = st["sweep_wall"][1], st["sweep_wall"][2]
     L.append(f"`vvl sweep scenes/reference.json --set sim.t_end_s=2.4 --vary "
-             f"hydraulics.supply_pressure_mpa_g=0.15..0.3:8` ({st['sweep_runs']} runs, contact load): "
+             f"hydraulics.supply_pressure_mpa_g=0.15..0.3:8` ({st['sweep_runs']} runs, contact load; "
+             f"best of 3 each, 1 and 2 threads alternating): "
              f"{w1:.2f} s on 1 thread, {w2:.2f} s on 2: {st['sweep_runs'] / w1:.2f} and "
              f"{st['sweep_runs'] / w2:.2f} runs per second, {w1 / w2:.2f}x (goal >= 1.8x).\n")
     for schedule, t in st["tolerance"].items():
