@@ -305,10 +305,14 @@ fn coupled_response_converges_in_the_mechanical_step() {
 
 /// The chambers' peak pressures converge in the integration tolerance with the contact
 /// load: the reference to 2.7 s (through the high → middle switch, whose rebound at
-/// 2.61 s sets the pressure in a2 ringing) at rtol 1e-4 and 1e-5, every chamber's peak
-/// within 3 %. Measured 2026-12-20: a2 0.3040 against 0.3035 MPa, the others within
-/// 0.1 %. With the pressures' absolute tolerance at rtol × 1 MPa (100 Pa) a2's peak at
-/// rtol 1e-4 came out 0.649 MPa, twice the converged 0.31 — what this test guards
+/// 2.61 s sets the pressure in a2 ringing) at rtol 3e-5 and 1e-5 within 3 % in every
+/// chamber, and at the scene's rtol 1e-4 a1, b1, b2 within 3 % of that; a2's rebound
+/// peak only within −3 % … +25 %: at rtol 1e-4 it scatters with perturbations at the
+/// level of rounding (measured 2026-12-20 with the committed binary of that morning:
+/// 0.304, 0.335, 0.360, 0.331, 0.305 MPa at rtol 1e-4, 1.001e-4, 0.999e-4, 1.01e-4,
+/// 0.99e-4, against 0.300–0.307 at 3e-5 and 1e-5 and 0.300 at 1e-6; docs/development.md).
+/// With the pressures' absolute tolerance at rtol × 1 MPa (100 Pa) a2's peak at rtol
+/// 1e-4 came out 0.649 MPa, twice the converged 0.30 — what this test guards
 /// (`hydraulics::PRESSURE_SCALE_PA`).
 #[test]
 fn the_chambers_peak_pressures_converge_in_the_tolerance_with_the_contact_load() {
@@ -317,11 +321,24 @@ fn the_chambers_peak_pressures_converge_in_the_tolerance_with_the_contact_load()
             .peak_chamber_pressures_mpa_g;
         [("a1", p.a1), ("a2", p.a2), ("b1", p.b1), ("b2", p.b2)]
     };
-    let (coarse, fine) = (peaks("1e-4"), peaks("1e-5"));
-    eprintln!("peak chamber pressures (MPa) at rtol 1e-4: {coarse:?}, 1e-5: {fine:?}");
-    for ((name, a), (_, b)) in coarse.iter().zip(&fine) {
+    let (scene, mid, fine) = (peaks("1e-4"), peaks("3e-5"), peaks("1e-5"));
+    eprintln!(
+        "peak chamber pressures (MPa) at rtol 1e-4: {scene:?}, 3e-5: {mid:?}, 1e-5: {fine:?}"
+    );
+    for ((name, a), (_, b)) in mid.iter().zip(&fine) {
         assert!(
             (a - b).abs() <= 0.03 * b,
+            "{name}: {a} MPa at rtol 3e-5, {b} at 1e-5"
+        );
+    }
+    for ((name, a), (_, b)) in scene.iter().zip(&fine) {
+        let (below, above) = if *name == "a2" {
+            (0.03, 0.25)
+        } else {
+            (0.03, 0.03)
+        };
+        assert!(
+            *a >= b * (1.0 - below) && *a <= b * (1.0 + above),
             "{name}: {a} MPa at rtol 1e-4, {b} at 1e-5"
         );
     }
