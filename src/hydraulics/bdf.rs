@@ -507,38 +507,8 @@ fn solve<S: OdeSystem>(
 
 #[cfg(test)]
 mod tests {
-    use nalgebra::DMatrix;
-
+    use super::super::ode::problems::{Osc, Pr};
     use super::*;
-
-    /// Linear oscillator: (cos t, −sin t) from (1, 0).
-    struct Osc;
-    impl OdeSystem for Osc {
-        fn dim(&self) -> usize {
-            2
-        }
-        fn rhs(&self, _t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
-            dy[0] = y[1];
-            dy[1] = -y[0];
-        }
-        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
-            j.copy_from(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]));
-        }
-    }
-
-    /// Prothero–Robinson: y' = λ(y − sin t) + cos t, exact y = sin t.
-    struct Pr(f64);
-    impl OdeSystem for Pr {
-        fn dim(&self) -> usize {
-            1
-        }
-        fn rhs(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
-            dy[0] = self.0 * (y[0] - t.sin()) + t.cos();
-        }
-        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
-            j[(0, 0)] = self.0;
-        }
-    }
 
     fn bdf(rtol: f64) -> Settings {
         Settings {
@@ -548,9 +518,38 @@ mod tests {
         }
     }
 
-    /// A fresh Jacobian and history for systems of dimension `n`.
-    fn fresh(n: usize) -> (KeptJacobian, History) {
-        (KeptJacobian::new(n), History::new(n))
+    /// What an advance carries from call to call: the kept Jacobian, the history, the
+    /// step and the counters.
+    struct Carried {
+        jac: KeptJacobian,
+        hist: History,
+        h: f64,
+        st: Stats,
+    }
+
+    impl Carried {
+        /// Nothing yet, for systems of dimension `n`, the first step `h`.
+        fn new(n: usize, h: f64) -> Self {
+            Self {
+                jac: KeptJacobian::new(n),
+                hist: History::new(n),
+                h,
+                st: Stats::default(),
+            }
+        }
+
+        /// [`advance`] over `span` with what is carried; whether it reached the end.
+        fn advance<S: OdeSystem>(
+            &mut self,
+            s: &Settings,
+            sys: &S,
+            span: (f64, f64),
+            y: &mut DVector<f64>,
+            observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
+        ) -> bool {
+            let Self { jac, hist, h, st } = self;
+            advance(s, sys, span, y, h, st, jac, hist, observe).unwrap()
+        }
     }
 
     fn osc_error(y: &DVector<f64>, t: f64) -> f64 {
@@ -608,29 +607,10 @@ mod tests {
     }
 
     #[test]
-    fn the_first_step_is_first_order() {
-        // One step from a fresh history, first order on fixed steps.
+    fn the_first_step_is_the_theta_method() {
+        // (Its order on fixed steps, 1, is tested with the DIRK methods' through
+        // `Dirk::step`: `integrator::tests::design_order_on_fixed_steps`.)
         let s = bdf(1e-8);
-        let mut errs = Vec::new();
-        for k in 0..4 {
-            let n = 50 * (1 << k);
-            let h = 1.0 / n as f64;
-            let mut y = DVector::from_vec(vec![1.0, 0.0]);
-            let mut st = Stats::default();
-            for i in 0..n {
-                y = first_step(&s, &Osc, i as f64 * h, &y, h, &mut st)
-                    .unwrap()
-                    .0;
-            }
-            errs.push(osc_error(&y, 1.0));
-        }
-        for w in errs.windows(2) {
-            let order = (w[0] / w[1]).log2();
-            assert!(
-                (order - 1.0).abs() < 0.1,
-                "observed order {order} ({errs:?})"
-            );
-        }
         // From a fresh history (∇y₀ = h·f₀) the order-1 formula is the θ-method with
         // θ = 1/α₁: y₁ = y₀ + h((1 − θ) f₀ + θ f₁). On the linear y' = −(y − sin t) + cos t
         // Newton solves it exactly.
@@ -649,28 +629,18 @@ mod tests {
         let mut last = f64::INFINITY;
         for rtol in [1e-4, 1e-6, 1e-8] {
             let mut y = DVector::from_vec(vec![1.0, 0.0]);
-            let (mut h, mut st, (mut jac, mut hist)) = (1e-3, Stats::default(), fresh(2));
-            advance(
-                &bdf(rtol),
-                &Osc,
-                (0.0, 5.0),
-                &mut y,
-                &mut h,
-                &mut st,
-                &mut jac,
-                &mut hist,
-                None,
-            )
-            .unwrap();
+            let mut c = Carried::new(2, 1e-3);
+            c.advance(&bdf(rtol), &Osc, (0.0, 5.0), &mut y, None);
             let e = osc_error(&y, 5.0);
             assert!(e < last / 10.0, "rtol {rtol}: {e} vs {last}");
             assert!(e < 300.0 * rtol, "rtol {rtol}: {e}");
             // A smooth problem is taken at a high order: far fewer steps than a
             // second-order method would need (h ~ rtol^(1/3)).
             assert!(
-                (hist.order >= 3) && (st.steps as f64) < 20.0 * rtol.powf(-1.0 / 3.0),
-                "rtol {rtol}: order {}, {st:?}",
-                hist.order
+                (c.hist.order >= 3) && (c.st.steps as f64) < 20.0 * rtol.powf(-1.0 / 3.0),
+                "rtol {rtol}: order {}, {:?}",
+                c.hist.order,
+                c.st
             );
             last = e;
         }
@@ -683,21 +653,10 @@ mod tests {
             ..bdf(1e-8)
         };
         let mut y = DVector::from_vec(vec![0.0]);
-        let (mut h, mut st, (mut jac, mut hist)) = (1e-3, Stats::default(), fresh(1));
-        advance(
-            &s,
-            &Pr(-1e9),
-            (0.0, 2.0),
-            &mut y,
-            &mut h,
-            &mut st,
-            &mut jac,
-            &mut hist,
-            None,
-        )
-        .unwrap();
+        let mut c = Carried::new(1, 1e-3);
+        c.advance(&s, &Pr(-1e9), (0.0, 2.0), &mut y, None);
         assert!((y[0] - 2f64.sin()).abs() < 1e-8, "{}", y[0]);
-        assert!(st.steps < 5_000, "{st:?}");
+        assert!(c.st.steps < 5_000, "{:?}", c.st);
     }
 
     #[test]
@@ -706,46 +665,23 @@ mod tests {
         // call to call, so the factorisations are a small fraction of the calls, and
         // the result is as accurate as one advance over the whole span.
         let s = bdf(1e-6);
-        let (mut y, mut h, mut st) = (DVector::from_vec(vec![1.0, 0.0]), 1e-4, Stats::default());
-        let (mut jac, mut hist) = fresh(2);
+        let (mut y, mut c) = (DVector::from_vec(vec![1.0, 0.0]), Carried::new(2, 1e-4));
         let calls = 5_000;
         for i in 0..calls {
             let (t0, t1) = (i as f64 * 1e-3, (i + 1) as f64 * 1e-3);
-            advance(
-                &s,
-                &Osc,
-                (t0, t1),
-                &mut y,
-                &mut h,
-                &mut st,
-                &mut jac,
-                &mut hist,
-                None,
-            )
-            .unwrap();
+            c.advance(&s, &Osc, (t0, t1), &mut y, None);
         }
         assert!(osc_error(&y, 5.0) < 1e-4, "{}", osc_error(&y, 5.0));
         // (An order change changes c = h/α_k too: measured 625.)
         assert!(
-            st.lu_decompositions < calls / 5,
+            c.st.lu_decompositions < calls / 5,
             "{} factorisations in {calls} calls",
-            st.lu_decompositions
+            c.st.lu_decompositions
         );
         // After a reset (a valve command) the next call restarts at order 1 and stays
         // accurate.
-        hist.reset();
-        advance(
-            &s,
-            &Osc,
-            (5.0, 5.5),
-            &mut y,
-            &mut h,
-            &mut st,
-            &mut jac,
-            &mut hist,
-            None,
-        )
-        .unwrap();
+        c.hist.reset();
+        c.advance(&s, &Osc, (5.0, 5.5), &mut y, None);
         assert!(osc_error(&y, 5.5) < 1e-4);
     }
 
@@ -753,21 +689,10 @@ mod tests {
     fn the_dense_output_interpolates_to_the_tolerance() {
         let s = bdf(1e-6);
         let mut y_a = DVector::from_vec(vec![1.0, 0.0]);
-        let (mut h_a, mut st_a, (mut jac_a, mut hist_a)) = (1e-3, Stats::default(), fresh(2));
-        advance(
-            &s,
-            &Osc,
-            (0.0, 10.0),
-            &mut y_a,
-            &mut h_a,
-            &mut st_a,
-            &mut jac_a,
-            &mut hist_a,
-            None,
-        )
-        .unwrap();
+        let mut a = Carried::new(2, 1e-3);
+        a.advance(&s, &Osc, (0.0, 10.0), &mut y_a, None);
         let mut y = DVector::from_vec(vec![1.0, 0.0]);
-        let (mut h, mut st, (mut jac, mut hist)) = (1e-3, Stats::default(), fresh(2));
+        let mut c = Carried::new(2, 1e-3);
         let (mut t_last, mut steps, mut worst_mid, mut worst_end) = (0.0, 0u64, 0f64, 0f64);
         let mut out = DVector::zeros(2);
         let mut observe = |d: &DenseStep<'_>| {
@@ -782,21 +707,10 @@ mod tests {
             worst_end = worst_end.max(osc_error(d.y1, d.t1));
             true
         };
-        let done = advance(
-            &s,
-            &Osc,
-            (0.0, 10.0),
-            &mut y,
-            &mut h,
-            &mut st,
-            &mut jac,
-            &mut hist,
-            Some(&mut observe),
-        )
-        .unwrap();
+        let done = c.advance(&s, &Osc, (0.0, 10.0), &mut y, Some(&mut observe));
         assert!(done);
         assert_eq!(y, y_a, "the observer changes no step");
-        assert_eq!(steps, st_a.steps);
+        assert_eq!(steps, a.st.steps);
         assert!(
             worst_mid < 3.0 * worst_end.max(1e-6),
             "interpolant {worst_mid:e} against the steps' ends {worst_end:e}"

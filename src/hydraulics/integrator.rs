@@ -641,36 +641,8 @@ impl Dirk {
 
 #[cfg(test)]
 mod tests {
+    use super::super::ode::problems::{Osc, Pr};
     use super::*;
-
-    /// Prothero–Robinson: y' = λ(y − sin t) + cos t, exact y = sin t.
-    struct Pr(f64);
-    impl OdeSystem for Pr {
-        fn dim(&self) -> usize {
-            1
-        }
-        fn rhs(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
-            dy[0] = self.0 * (y[0] - t.sin()) + t.cos();
-        }
-        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
-            j[(0, 0)] = self.0;
-        }
-    }
-
-    /// Linear oscillator with damping: exact solution known.
-    struct Osc;
-    impl OdeSystem for Osc {
-        fn dim(&self) -> usize {
-            2
-        }
-        fn rhs(&self, _t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
-            dy[0] = y[1];
-            dy[1] = -y[0];
-        }
-        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
-            j.copy_from(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]));
-        }
-    }
 
     fn method(m: Method) -> Dirk {
         Dirk {
@@ -765,7 +737,12 @@ mod tests {
 
     #[test]
     fn design_order_on_fixed_steps() {
-        for (m, p) in [(Method::Sdirk2, 2.0), (Method::Esdirk3, 3.0)] {
+        // BDF's `step` is its first step from a fresh history: order 1 (`bdf::first_step`).
+        for (m, p) in [
+            (Method::Sdirk2, 2.0),
+            (Method::Esdirk3, 3.0),
+            (Method::Bdf, 1.0),
+        ] {
             let s = method(m);
             let mut errs = Vec::new();
             for k in 0..5 {

@@ -176,3 +176,40 @@ impl DenseStep<'_> {
         }
     }
 }
+
+/// The integrators' test problems with known solutions.
+#[cfg(test)]
+pub(super) mod problems {
+    use nalgebra::{DMatrix, DVector};
+
+    use super::OdeSystem;
+
+    /// Prothero–Robinson: y' = λ(y − sin t) + cos t, exact y = sin t.
+    pub struct Pr(pub f64);
+    impl OdeSystem for Pr {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+            dy[0] = self.0 * (y[0] - t.sin()) + t.cos();
+        }
+        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
+            j[(0, 0)] = self.0;
+        }
+    }
+
+    /// The undamped linear oscillator: (cos t, −sin t) from (1, 0).
+    pub struct Osc;
+    impl OdeSystem for Osc {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &DVector<f64>, dy: &mut DVector<f64>) {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+        }
+        fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
+            j.copy_from(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]));
+        }
+    }
+}
