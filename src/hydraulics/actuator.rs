@@ -18,7 +18,8 @@ use nalgebra::{DMatrix, DVector};
 
 use super::circuit::{Circuit, CircuitOutput, CircuitParams};
 use super::dense_lu::DenseLu;
-use super::integrator::{Dirk, IntegratorError, OdeSystem, Stats, Workspace, difference_jacobian};
+use super::integrator::{Dirk, Workspace};
+use super::ode::{IntegratorError, OdeSystem, Stats, difference_jacobian};
 use super::valve::Mode;
 
 /// The circuit with the rotor's motion frozen over a step.

@@ -41,7 +41,7 @@
 use nalgebra::DVector;
 
 use super::dense_lu::DenseLu;
-use super::ode::{DenseStep, IntegratorError, KeptJacobian, OdeSystem, Stats};
+use super::ode::{DenseStep, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
 
 /// The tolerances and limits of a BDF advance (from [`super::Dirk`]'s).
 #[derive(Debug, Clone, Copy)]
@@ -71,10 +71,6 @@ const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 /// Growth below this factor is not taken: the LU of `I − cJ` is kept.
 pub const MIN_GROWTH: f64 = 1.2;
-/// A step within this relative distance of the current `h` is taken on it.
-const SAME_STEP: f64 = 1e-9;
-/// Relative slack when the rest of an interval is split into equal steps.
-const SPLIT_SLACK: f64 = 1e-9;
 /// Klopfenstein–Shampine's κ of orders 0–5 (the NDF).
 const KAPPA: [f64; MAX_ORDER + 1] = [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0];
 
@@ -149,6 +145,27 @@ impl History {
             f0: v(),
             f1: v(),
         }
+    }
+
+    /// Starts a history at order 1 on the step `h` from `y` and `f(t, y)` (into `self.f`):
+    /// `∇⁰y = y`, `∇¹y = h·f(t, y)`.
+    fn start<S: OdeSystem>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        y: &DVector<f64>,
+        h: f64,
+        stats: &mut Stats,
+    ) {
+        sys.rhs(t, y, &mut self.f);
+        stats.rhs_evals += 1;
+        self.d[0].copy_from(y);
+        self.d[1].copy_from(&self.f);
+        self.d[1] *= h;
+        (self.order, self.h, self.h_next) = (1, h, h);
+        self.equal_steps = 0;
+        self.lu = None;
+        self.valid = true;
     }
 
     /// Forgets the history: the next step restarts at order 1.
@@ -226,19 +243,7 @@ pub fn advance<S: OdeSystem>(
     let newton_tol = set.newton_tolerance();
     let mut t = t0;
     if !b.valid {
-        // Restart at order 1 from y and f(t, y).
-        let hh = h.max(set.h_min);
-        sys.rhs(t, y, &mut b.f);
-        stats.rhs_evals += 1;
-        b.d[0].copy_from(y);
-        b.d[1].copy_from(&b.f);
-        b.d[1] *= hh;
-        b.order = 1;
-        b.h = hh;
-        b.h_next = hh;
-        b.equal_steps = 0;
-        b.lu = None;
-        b.valid = true;
+        b.start(sys, t, y, h.max(set.h_min), stats);
         if observe.is_some() {
             b.f0.copy_from(&b.f);
         }
@@ -247,13 +252,10 @@ pub fn advance<S: OdeSystem>(
         stats.rhs_evals += 1;
     }
     while t < t_end {
-        // The rest of the interval in equal steps no longer than the allowed one.
-        let rest = t_end - t;
-        let allowed = b.h_next.max(set.h_min);
-        let pieces = (rest / allowed * (1.0 - SPLIT_SLACK)).ceil().max(1.0);
-        let last = pieces <= 1.0;
-        let step = if last { rest } else { rest / pieces };
-        if ((step - b.h) / b.h).abs() > SAME_STEP {
+        // Equal steps no longer than the allowed one, on the differences' step where
+        // that is a rounding error away.
+        let (step, last) = next_step(t_end - t, b.h_next.max(set.h_min), Some(b.h));
+        if step != b.h {
             b.rescale(step / b.h);
         }
         if b.h < set.h_min {
@@ -340,24 +342,21 @@ pub fn advance<S: OdeSystem>(
         } else {
             f64::INFINITY
         };
-        let factors = [lower, error, higher]
-            .iter()
-            .enumerate()
-            .map(|(i, &e)| {
-                if e == 0.0 {
-                    f64::INFINITY
-                } else {
-                    e.powf(-1.0 / (k + i) as f64)
-                }
-            })
-            .collect::<Vec<_>>();
-        let (best, &fmax) = factors
-            .iter()
-            .enumerate()
-            .fold(
-                (1, &factors[1]),
-                |acc, (i, f)| if *f > *acc.1 { (i, f) } else { acc },
-            );
+        // The longest step each order allows (the current one wins a tie).
+        let errors = [lower, error, higher];
+        let factors: [f64; 3] = std::array::from_fn(|i| {
+            if errors[i] == 0.0 {
+                f64::INFINITY
+            } else {
+                errors[i].powf(-1.0 / (k + i) as f64)
+            }
+        });
+        let (mut best, mut fmax) = (1, factors[1]);
+        for i in [0, 2] {
+            if factors[i] > fmax {
+                (best, fmax) = (i, factors[i]);
+            }
+        }
         let new_order = k + best - 1;
         if new_order != k {
             b.order = new_order;
@@ -392,12 +391,7 @@ pub fn first_step<S: OdeSystem>(
 ) -> Option<(DVector<f64>, f64)> {
     let n = sys.dim();
     let (mut jac, mut b) = (KeptJacobian::new(n), History::new(n));
-    sys.rhs(t, y, &mut b.f);
-    stats.rhs_evals += 1;
-    b.d[0].copy_from(y);
-    b.d[1].copy_from(&b.f);
-    b.d[1] *= h;
-    (b.order, b.h, b.h_next, b.valid) = (1, h, h, true);
+    b.start(sys, t, y, h, stats);
     let (converged, _) = solve(
         set,
         sys,

@@ -26,8 +26,8 @@
 //! iterations per stage; the LU is redone when h changes (by more than 1e-9: a step a
 //! rounding error off the LU's is taken on it), J when Newton slows down or fails. The
 //! error, filtered through `M⁻¹` so that stiff components do not inflate it (Hairer &
-//! Wanner, *Solving ODEs II*, §IV.8), is measured in the weighted RMS norm with `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with
-//! `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below
+//! Wanner, *Solving ODEs II*, §IV.8), is measured in the weighted RMS norm with
+//! `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below
 //! 30 % is not taken, so that the LU can be reused).
 //!
 //! **Dense output** ([`Dirk::advance_dense`], [`DenseStep`]): between the ends of an
@@ -49,8 +49,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::bdf::{self, History};
 use super::dense_lu::DenseLu;
-use super::ode::KeptJacobian;
-pub use super::ode::{DenseStep, IntegratorError, OdeSystem, Stats, difference_jacobian};
+use super::ode::{DenseStep, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
 
 /// The DIRK method.
 #[derive(
@@ -249,11 +248,6 @@ const MAX_FACTOR_REJECTED: f64 = 0.9;
 const MIN_GROWTH: f64 = 1.3;
 /// Step factor after a Newton failure with a fresh Jacobian.
 const NEWTON_FAILURE_FACTOR: f64 = 0.25;
-/// A step within this relative distance of the kept LU's step is taken on it.
-const SAME_STEP: f64 = 1e-9;
-/// Relative slack when the rest of an interval is split into equal steps, so that a
-/// rest a rounding error above a whole number of steps does not add a tiny one.
-const SPLIT_SLACK: f64 = 1e-9;
 
 /// Work space reused between steps and calls: the Jacobian and the LU of
 /// `I − hγJ` are kept while the Newton iterations converge (a stale Jacobian only slows
@@ -546,22 +540,9 @@ impl Dirk {
         }
         let mut hh = h.max(self.h_min).min(span);
         while t < t_end {
-            // The rest of the interval in equal steps no longer than hh: the steps of
-            // one call and of the next share one LU of I − hγJ, where a short last step
-            // would need two new factorisations per call.
-            let rest = t_end - t;
-            let pieces = (rest / hh * (1.0 - SPLIT_SLACK)).ceil().max(1.0);
-            let last = pieces <= 1.0;
-            let step = if last { rest } else { rest / pieces };
-            // A step a rounding error away from the LU's is taken on the LU's: the equal
-            // pieces of a rest, and the rests `(t + dt) − t` of the coupled run's calls,
-            // are equal in exact arithmetic but not to the bit, and each would cost a new
-            // LU (measured: 25 446 LU for 57 822 steps of the every-switch contact run,
-            // 9 956 with this). The last step still ends at `t_end` exactly.
-            let step = match &w.lu {
-                Some((hl, _)) if (step - hl).abs() <= SAME_STEP * hl => *hl,
-                _ => step,
-            };
+            // Equal steps no longer than hh, on the LU's step where that is a rounding
+            // error away.
+            let (step, last) = next_step(t_end - t, hh, w.lu.as_ref().map(|(hl, _)| *hl));
             let stale = !w.j_fresh && w.jac.valid;
             let iterations = stats.newton_iterations;
             let result = self.step_with(sys, t, y, step, stats, w);

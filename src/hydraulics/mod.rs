@@ -41,10 +41,9 @@ pub use circuit::{
 pub use conduit::Conduit;
 pub use dense_lu::DenseLu;
 pub use fluid::Fluid;
-pub use integrator::{
-    DenseStep, Dirk, IntegratorError, Method, OdeSystem, Stats, Workspace, difference_jacobian,
-};
+pub use integrator::{Dirk, Method, Workspace};
 pub use leakage::gap_flow;
+pub use ode::{DenseStep, IntegratorError, OdeSystem, Stats, difference_jacobian};
 pub use orifice::Orifice;
 pub use port_c::{PortCGeometry, segment_area};
 pub use rotor::{Leakage, RotorGeometry};

@@ -60,6 +60,30 @@ pub fn difference_jacobian<S: OdeSystem + ?Sized>(
     }
 }
 
+/// Relative slack when the rest of an interval is split into equal steps, so that a
+/// rest a rounding error above a whole number of steps does not add a tiny one.
+const SPLIT_SLACK: f64 = 1e-9;
+/// A step within this relative distance of the kept one is taken on the kept one.
+const SAME_STEP: f64 = 1e-9;
+
+/// The next step over the `rest` of an interval, which is split into equal steps no
+/// longer than `longest` (so that the steps of one call and of the next share one Newton
+/// matrix, where a short last step would need two new factorisations per call), taken
+/// on `kept` when it is within [`SAME_STEP`] of it: the equal pieces of a rest, and the
+/// rests `(t + dt) − t` of the coupled run's calls, are equal in exact arithmetic but not
+/// to the bit, and each would cost a new factorisation (measured: 25 446 LU for 57 822
+/// SDIRK2 steps of the every-switch contact run, 9 956 with this). Returns the step and
+/// whether it is the last (which then ends the interval exactly, whatever its length).
+pub(super) fn next_step(rest: f64, longest: f64, kept: Option<f64>) -> (f64, bool) {
+    let pieces = (rest / longest * (1.0 - SPLIT_SLACK)).ceil().max(1.0);
+    let last = pieces <= 1.0;
+    let step = if last { rest } else { rest / pieces };
+    match kept {
+        Some(k) if (step - k).abs() <= SAME_STEP * k => (k, last),
+        _ => (step, last),
+    }
+}
+
 /// The Jacobian kept between steps and calls (a stale Jacobian only slows Newton; it
 /// does not change the solution), with its generation: incremented at each new
 /// evaluation, so that a cache of anything derived from it is valid while it is
