@@ -397,11 +397,12 @@ fn the_dense_output_gives_the_rows_of_stopping_at_each_row() {
 #[test]
 fn bdf_gives_the_dirk_methods_answer_and_is_cheaper_at_a_tight_tolerance() {
     // sim.method = "bdf" (variable order 1–5) on the reference schedule's first two
-    // switches (2.4 s) with the table load against the scene's SDIRK2 at a tolerance tight enough to be near converged
-    // (rtol 1e-7): at rtol 1e-6 its swing within 0.01° on every row, each response
-    // within one output step, the peak pressure within 0.5 %, the oil volume conserved —
-    // in fewer right-hand sides (Jacobian columns included) than SDIRK2 at rtol 1e-6,
-    // whose swing error is larger (measured: 1.4e-4° against 9e-5° on the first second).
+    // switches (2.4 s) with the table load against the scene's SDIRK2 at a tolerance
+    // tight enough to be near converged (rtol 1e-7): at rtol 1e-6 its swing within 0.01°
+    // on every row, each response within one output step, the peak pressure within
+    // 0.5 %, the oil volume conserved — in fewer than half the right-hand sides (a
+    // difference Jacobian counted as 16) of SDIRK2 at rtol 1e-6, whose swing error is
+    // larger (measured: 1.4e-4° against 9e-5° on the first second).
     let end = "sim.t_end_s=2.4";
     let (sc, reference, sr) = simulate(&[end, "sim.rtol=1e-7"]);
     let (_, bdf, sb) = simulate(&[end, "sim.method=\"bdf\"", "sim.rtol=1e-6"]);

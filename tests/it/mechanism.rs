@@ -399,6 +399,46 @@ fn the_response_and_the_setback_converge_in_the_coupling_step() {
     }
 }
 
+/// `test`'s switch responses, valve events' peak lifts and lock margins (where both held
+/// the lock throughout) within 1 % of `reference`'s, the same switches reached and the
+/// same number of valve events; `label` names the comparison in a failure.
+fn assert_within_1_percent(label: &str, test: &Summary, reference: &Summary) {
+    assert_eq!(test.switches.len(), reference.switches.len(), "{label}");
+    for (x, r) in test.switches.iter().zip(&reference.switches) {
+        assert_eq!(x.reached, r.reached, "{label} {}→{}", r.from, r.to);
+        if let (Some(rx), Some(rr)) = (x.response_s, r.response_s) {
+            assert!(
+                (rx - rr).abs() <= 0.01 * rr,
+                "{label} {}→{}: response {rx} s against {rr} s",
+                r.from,
+                r.to
+            );
+        }
+    }
+    let (mx, mr) = (
+        test.mechanism.as_ref().unwrap(),
+        reference.mechanism.as_ref().unwrap(),
+    );
+    assert_eq!(mx.valve_events.len(), mr.valve_events.len(), "{label}");
+    for (x, r) in mx.valve_events.iter().zip(&mr.valve_events) {
+        assert!(
+            (x.peak_lift_mm - r.peak_lift_mm).abs() <= 0.01 * r.peak_lift_mm,
+            "{label} event at {} s: peak {} mm against {} mm",
+            r.t_open_s,
+            x.peak_lift_mm,
+            r.peak_lift_mm
+        );
+        if x.locked_throughout && r.locked_throughout {
+            let (lx, lr) = (x.min_lock_margin_mm.unwrap(), r.min_lock_margin_mm.unwrap());
+            assert!(
+                (lx - lr).abs() <= 0.01 * lr.abs(),
+                "{label} event at {} s: margin {lx} mm against {lr} mm",
+                r.t_open_s
+            );
+        }
+    }
+}
+
 /// The quiet step (`mechanism.quiet_step_s`, where the valve stays closed and the sprag
 /// cam rests in its lock) against the fine step throughout: the same switch responses,
 /// lock margins and peak lifts within 1 %, at the paper's two pressures over the whole
@@ -418,44 +458,14 @@ fn the_quiet_step_gives_the_fine_steps_responses_margins_and_lifts_within_1_perc
             summarise_scene(&quiet, &run_scene(&quiet, &mut |_| true).unwrap()),
             summarise_scene(&fine, &run_scene(&fine, &mut |_| true).unwrap()),
         );
-        assert_eq!(a.switches.len(), b.switches.len());
-        for (x, y) in a.switches.iter().zip(&b.switches) {
-            assert_eq!(x.reached, y.reached, "{p} MPa {}→{}", x.from, x.to);
-            if let (Some(rx), Some(ry)) = (x.response_s, y.response_s) {
-                assert!(
-                    (rx - ry).abs() <= 0.01 * ry,
-                    "{p} MPa {}→{}: response {rx} s with the quiet step, {ry} s without",
-                    x.from,
-                    x.to
-                );
-            }
-        }
-        let (ma, mb) = (a.mechanism.unwrap(), b.mechanism.unwrap());
-        assert_eq!(ma.valve_events.len(), mb.valve_events.len(), "{p} MPa");
-        for (x, y) in ma.valve_events.iter().zip(&mb.valve_events) {
-            assert!(
-                (x.peak_lift_mm - y.peak_lift_mm).abs() <= 0.01 * y.peak_lift_mm,
-                "{p} MPa event at {} s: peak {} mm quiet, {} mm fine",
-                y.t_open_s,
-                x.peak_lift_mm,
-                y.peak_lift_mm
-            );
-            if x.locked_throughout && y.locked_throughout {
-                let (mx, my) = (x.min_lock_margin_mm.unwrap(), y.min_lock_margin_mm.unwrap());
-                assert!(
-                    (mx - my).abs() <= 0.01 * my.abs(),
-                    "{p} MPa event at {} s: margin {mx} mm quiet, {my} mm fine",
-                    y.t_open_s
-                );
-            }
-        }
+        assert_within_1_percent(&format!("{p} MPa, quiet step against fine"), &a, &b);
     }
 }
 
 /// `sim.method = "bdf"` in the coupled run, whose hydraulics advance one mechanical step
 /// per call with θ, θ' frozen and the BDF history carried from call to call: the scene's
 /// SDIRK2 switch responses, peak lifts and lock margins within 1 % over the first two
-/// switches (low → middle, middle → high), bit-identical on a rerun.
+/// switches (low → middle, middle → high), both reached, bit-identical on a rerun.
 #[test]
 fn bdf_in_the_coupled_run_gives_the_dirk_methods_responses_lifts_and_margins() {
     let end = "sim.t_end_s=2.4";
@@ -466,29 +476,12 @@ fn bdf_in_the_coupled_run_gives_the_dirk_methods_responses_lifts_and_margins() {
     assert_eq!(rb.samples, run(&bdf).samples, "bit-identical rerun");
     let (a, b) = (summarise_scene(&dirk, &ra), summarise_scene(&bdf, &rb));
     assert_eq!(a.switches.len(), 2);
-    assert_eq!(a.switches.len(), b.switches.len());
-    for (x, y) in a.switches.iter().zip(&b.switches) {
-        let (rx, ry) = (x.response_s.unwrap(), y.response_s.unwrap());
-        assert!(
-            (rx - ry).abs() <= 0.01 * rx,
-            "{}→{}: {ry} s with BDF, {rx} s with SDIRK2",
-            x.from,
-            x.to
-        );
-    }
-    let (ma, mb) = (a.mechanism.unwrap(), b.mechanism.unwrap());
-    assert_eq!(ma.valve_events.len(), mb.valve_events.len());
-    for (x, y) in ma.valve_events.iter().zip(&mb.valve_events) {
-        assert!(
-            (x.peak_lift_mm - y.peak_lift_mm).abs() <= 0.01 * x.peak_lift_mm,
-            "event at {} s: peak {} mm with BDF, {} mm with SDIRK2",
-            x.t_open_s,
-            y.peak_lift_mm,
-            x.peak_lift_mm
-        );
-        if x.locked_throughout && y.locked_throughout {
-            let (mx, my) = (x.min_lock_margin_mm.unwrap(), y.min_lock_margin_mm.unwrap());
-            assert!((mx - my).abs() <= 0.01 * mx.abs(), "margin {my} vs {mx} mm");
-        }
-    }
+    assert!(
+        a.switches
+            .iter()
+            .chain(&b.switches)
+            .all(|s| s.response_s.is_some()),
+        "both switches reached with both methods"
+    );
+    assert_within_1_percent("BDF against SDIRK2", &b, &a);
 }
