@@ -135,35 +135,15 @@ pub fn run_jobs(
     done: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<Outcome>> {
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let next = AtomicUsize::new(0);
     let finished = AtomicUsize::new(0);
-    let results: Vec<std::sync::Mutex<Option<Result<Outcome>>>> =
-        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
     let cache = TableCache::default();
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(job) = jobs.get(k) else { break };
-                    let r = outcome(path, sets, job, &cache);
-                    if let Ok(mut slot) = results[k].lock() {
-                        *slot = Some(r);
-                    }
-                    done(finished.fetch_add(1, Ordering::Relaxed) + 1);
-                }
-            });
-        }
-    });
-    results
-        .into_iter()
-        .map(|slot| {
-            slot.into_inner()
-                .ok()
-                .flatten()
-                .unwrap_or_else(|| Ok(Outcome::Invalid("the run did not finish".into())))
-        })
-        .collect()
+    parallel_map(jobs, threads, |job| {
+        let r = outcome(path, sets, job, &cache);
+        done(finished.fetch_add(1, Ordering::Relaxed) + 1);
+        r
+    })
+    .into_iter()
+    .collect()
 }
 
 /// `f` of every item on `threads` threads, the results in the items' order (each item
