@@ -170,6 +170,9 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
         bar.set_position((t * 1e3) as u64);
         !super::interrupted()
     });
+    // The simulation's own wall time, for the summary: without the start-up before it
+    // and the outputs' writing after it (the process time is both and this).
+    let simulated_in = started.elapsed();
     // From the end of the simulation to the last write, a signal waits for the writes.
     let writing = super::write_phase();
     let output = output?;
@@ -233,7 +236,7 @@ pub fn run_cmd(a: RunArgs) -> anyhow::Result<u8> {
     let _ = if a.json {
         write!(stdout, "{json}")
     } else {
-        print_summary(&mut stdout, &summary, started.elapsed()).and_then(|()| {
+        print_summary(&mut stdout, &summary, simulated_in).and_then(|()| {
             match output.phase_seconds {
                 Some(p) => {
                     let phases: Vec<String> = p
