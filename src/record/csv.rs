@@ -1,5 +1,5 @@
-//! CSV time series of a run (written with the `csv` crate): a header with units in
-//! every column name, one row per output step, numbers as the shortest text that reads
+//! CSV time series of a run (written directly: no field needs quoting): a header with
+//! units in every column name, one row per output step, numbers as the shortest text that reads
 //! back as the same f64 — plain or with an exponent, whichever is shorter (`1e-200`,
 //! not 200 zeros; at most 24 characters) — so equal runs give equal bytes and a reader
 //! gets the exact values back; an empty cell where a value is undefined.
@@ -177,8 +177,9 @@ pub fn crank_in_cycle(crank: f64) -> (f64, i64) {
     (crank.rem_euclid(cycle), (crank / cycle).floor() as i64)
 }
 
-/// One number as a CSV cell: the shortest text that reads back as the same f64, in
-/// plain or exponent notation, whichever is shorter (at most 24 characters:
+/// One number as a CSV cell: the shortest text that reads back as the same f64 (the
+/// digits nearest the value; at an exact tie between two, the even one), in plain or
+/// exponent notation, whichever is shorter (at most 24 characters:
 /// `-1.2345678901234567e-308`); an empty cell where the value is undefined (NaN, ±∞).
 /// Zero is `0` whatever its sign (a `-0` is an artefact of a product, not a reading).
 pub fn cell(v: f64) -> String {
@@ -188,11 +189,12 @@ pub fn cell(v: f64) -> String {
     String::from_utf8(out).expect("ASCII number")
 }
 
-/// Appends [`cell`]`(v)` to `out`, formatting the number once: the shortest round-trip
-/// digits and exponent from Rust's `{:e}` (the digits `{}` prints too: both are the
-/// standard library's shortest representation), laid out in plain notation when that is
-/// not longer — the same text as the shorter of `format!("{v}")` and `format!("{v:e}")`
-/// (tested against both on random bit patterns).
+/// Appends [`cell`]`(v)` to `out`: the shortest round-trip digits from zmij (Schubfach:
+/// the shortest digits nearest the value), laid out in exponent notation when that is
+/// shorter, else in plain notation. That is the text of the shorter of `format!("{v}")`
+/// and `format!("{v:e}")` at half their cost, except at an exact tie between two
+/// shortest digit strings (57 of the test's 800 000 values), where the standard library
+/// takes the upper one and zmij the even one: both read back as `v` (tested).
 pub fn push_cell(out: &mut Vec<u8>, v: f64) {
     if v == 0.0 {
         out.push(b'0');
@@ -201,76 +203,120 @@ pub fn push_cell(out: &mut Vec<u8>, v: f64) {
     if !v.is_finite() {
         return;
     }
-    let mut buf = Scratch::default();
-    // Writing into a 32-byte buffer cannot fail: `{:e}` of an f64 is at most 24 bytes.
-    std::fmt::Write::write_fmt(&mut buf, format_args!("{v:e}")).expect("f64 in 32 bytes");
-    let s = &buf.bytes[..buf.len];
-    let (sign, body) = match s.split_first() {
-        Some((b'-', rest)) => (1, rest),
-        _ => (0, s),
+    let mut text = zmij::Buffer::new();
+    let mut digits = [0u8; 32];
+    let (negative, nd, exp) = decimal(text.format_finite(v).as_bytes(), &mut digits);
+    let digits = &digits[..nd];
+    // At most 24 bytes come out (`-1.2345678901234567e-308`); plain notation is taken
+    // only when it is not longer than that.
+    let mut line = [b'0'; 48];
+    let mut n = 0;
+    let mut put = |bytes: &[u8], n: &mut usize| {
+        line[*n..*n + bytes.len()].copy_from_slice(bytes);
+        *n += bytes.len();
     };
-    let e = body.iter().position(|&c| c == b'e').unwrap_or(body.len());
-    let mantissa = &body[..e];
-    let exp: i64 = std::str::from_utf8(&body[(e + 1).min(body.len())..])
-        .ok()
-        .and_then(|t| t.parse().ok())
-        .unwrap_or(0);
-    // The digits, without the mantissa's point ("1" or "1.2345").
-    let (first, rest) = (&mantissa[..1], mantissa.get(2..).unwrap_or(&[]));
-    let nd = 1 + rest.len() as i64;
-    let plain_len = sign
-        + if exp >= 0 {
-            if nd <= exp + 1 { exp + 1 } else { nd + 1 }
-        } else {
-            1 + 1 + (-exp - 1) + nd
-        };
-    if (s.len() as i64) < plain_len {
-        out.extend_from_slice(s);
-        return;
+    if negative {
+        put(b"-", &mut n);
     }
-    if sign == 1 {
-        out.push(b'-');
-    }
-    let digit = |k: i64| -> u8 {
-        if k == 0 {
-            first[0]
-        } else {
-            rest.get(k as usize - 1).copied().unwrap_or(b'0')
+    // `{:e}`: d[.ddd]e<exp>; plain: the digits around the point, zeros as needed.
+    let nd = nd as i64;
+    let mut exp_text = [0u8; 4];
+    let mut exp_len = 0;
+    let mut e = exp.unsigned_abs();
+    loop {
+        exp_text[exp_len] = b'0' + (e % 10) as u8;
+        exp_len += 1;
+        e /= 10;
+        if e == 0 {
+            break;
         }
+    }
+    exp_text[..exp_len].reverse();
+    let scientific = nd + i64::from(nd > 1) + 1 + i64::from(exp < 0) + exp_len as i64;
+    let plain = if exp >= 0 {
+        if nd <= exp + 1 { exp + 1 } else { nd + 1 }
+    } else {
+        2 + (-exp - 1) + nd
     };
-    if exp >= 0 {
-        for k in 0..=exp {
-            out.push(digit(k));
+    if scientific < plain {
+        put(&digits[..1], &mut n);
+        if nd > 1 {
+            put(b".", &mut n);
+            put(&digits[1..], &mut n);
         }
-        if nd > exp + 1 {
-            out.push(b'.');
-            for k in exp + 1..nd {
-                out.push(digit(k));
-            }
+        put(if exp < 0 { b"e-" } else { b"e" }, &mut n);
+        put(&exp_text[..exp_len], &mut n);
+    } else if exp >= 0 {
+        let int = (exp + 1) as usize;
+        if digits.len() <= int {
+            put(digits, &mut n);
+            // The zeros up to the point: `line` is filled with them.
+            n += int - digits.len();
+        } else {
+            put(&digits[..int], &mut n);
+            put(b".", &mut n);
+            put(&digits[int..], &mut n);
         }
     } else {
-        out.extend_from_slice(b"0.");
-        out.extend(std::iter::repeat_n(b'0', (-exp - 1) as usize));
-        out.extend_from_slice(first);
-        out.extend_from_slice(rest);
+        put(b"0.", &mut n);
+        n += (-exp - 1) as usize;
+        put(digits, &mut n);
     }
+    out.extend_from_slice(&line[..n]);
 }
 
-/// A fixed buffer for one formatted number.
-#[derive(Default)]
-struct Scratch {
-    bytes: [u8; 32],
-    len: usize,
-}
-
-impl std::fmt::Write for Scratch {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        let end = self.len + s.len();
-        let slot = self.bytes.get_mut(self.len..end).ok_or(std::fmt::Error)?;
-        slot.copy_from_slice(s.as_bytes());
-        self.len = end;
-        Ok(())
+/// A finite nonzero number's text (`-12.5`, `1.25e-7`, `1e+30`, `0.00125`,
+/// `12340000.0`) as its sign, its significant digits (no leading or trailing zeros;
+/// written into `digits`, their count returned) and the decimal exponent of the first
+/// digit (`1.25e-7`: `125`, −7).
+fn decimal(text: &[u8], digits: &mut [u8; 32]) -> (bool, usize, i64) {
+    let (negative, body) = match text.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, text),
+    };
+    let mut n = 0; // digits kept (from the first nonzero one)
+    let mut significant = 0; // up to the last nonzero one
+    let mut before_point = 0i64; // digits before the point, leading zeros included
+    let mut leading_zeros = 0i64;
+    let mut seen_point = false;
+    let mut k = 0;
+    while k < body.len() {
+        match body[k] {
+            b'.' => seen_point = true,
+            b'e' | b'E' => break,
+            c => {
+                if !seen_point {
+                    before_point += 1;
+                }
+                if n == 0 && c == b'0' {
+                    leading_zeros += 1;
+                } else if n < digits.len() {
+                    digits[n] = c;
+                    n += 1;
+                    if c != b'0' {
+                        significant = n;
+                    }
+                }
+            }
+        }
+        k += 1;
     }
+    // The exponent after `e`, with its sign.
+    let mut shift = 0i64;
+    let mut minus = false;
+    for &c in body.get(k + 1..).unwrap_or(&[]) {
+        match c {
+            b'-' => minus = true,
+            b'0'..=b'9' => shift = shift * 10 + i64::from(c - b'0'),
+            _ => {}
+        }
+    }
+    let shift = if minus { -shift } else { shift };
+    (
+        negative,
+        significant.max(1),
+        before_point - 1 - leading_zeros + shift,
+    )
 }
 
 #[cfg(test)]
@@ -291,7 +337,7 @@ mod tests {
     }
 
     #[test]
-    fn a_cell_is_the_shorter_of_the_two_notations_of_the_standard_library() {
+    fn a_cell_is_the_shorter_of_the_two_notations_of_the_standard_library_but_at_ties() {
         let mut state = 0x9E37_79B9_7F4A_7C15_u64;
         let mut next = || {
             // SplitMix64: random bit patterns over every exponent.
@@ -345,8 +391,34 @@ mod tests {
             values.push(-((k as f64) * scale).round());
             values.push((r * 1e6).round() / 1e3);
         }
+        let mut ties = 0;
         for v in values {
-            assert_eq!(cell(v), reference(v), "{v:?} ({:#x})", v.to_bits());
+            let (got, want) = (cell(v), reference(v));
+            if got == want {
+                continue;
+            }
+            // The one difference allowed: an exact tie between two shortest digit
+            // strings, which the standard library rounds up and zmij to the even digit.
+            // Both read back as v, in the same notation and length, one unit apart in
+            // the last digit, ours even.
+            let what = format!("{v:?} ({:#x}): {got} against {want}", v.to_bits());
+            assert_eq!(got.len(), want.len(), "{what}");
+            assert_eq!(
+                got.parse::<f64>().map(f64::to_bits),
+                Ok(v.to_bits()),
+                "{what}"
+            );
+            let last = |t: &str| {
+                let m = t.split('e').next().unwrap_or(t);
+                let d = m.bytes().rfind(u8::is_ascii_digit).unwrap_or(b'0');
+                (m.len(), i32::from(d - b'0'))
+            };
+            let ((lg, dg), (lw, dw)) = (last(&got), last(&want));
+            assert!(lg == lw && dg % 2 == 0 && (dg - dw).abs() == 1, "{what}");
+            assert_eq!(got[..lg - 1], want[..lw - 1], "{what}");
+            ties += 1;
         }
+        // Ties are rare (an exact binary value halfway between two 17-digit decimals).
+        assert!(ties < 100, "{ties} ties");
     }
 }
