@@ -1,8 +1,8 @@
 //! CSV time series of a run (written directly: no field needs quoting): a header with
-//! units in every column name, one row per output step, numbers as the shortest text that reads
-//! back as the same f64 — plain or with an exponent, whichever is shorter (`1e-200`,
-//! not 200 zeros; at most 24 characters) — so equal runs give equal bytes and a reader
-//! gets the exact values back; an empty cell where a value is undefined.
+//! units in every column name, one row per output step, numbers as the shortest text
+//! that reads back as the same f64 — plain or with an exponent, whichever is shorter
+//! (`1e-200`, not 200 zeros; at most 24 characters) — so equal runs give equal bytes
+//! and a reader gets the exact values back; an empty cell where a value is undefined.
 
 use crate::coupling::{RunOutput, Sample};
 use crate::hydraulics::{Chamber, LPM_PER_M3_S, Line};
