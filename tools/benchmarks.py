@@ -143,8 +143,13 @@ def realtime(vvl, reps, tmp):
     ]:
         wall, out, err, rss = best_wall(base + extra, reps)
         size = os.path.getsize(rrd) / 1e6 if "--rrd" in extra else None
+        # The simulation's own wall time (the text summary's integrator line): without
+        # the start-up and the writing of the outputs.
+        m = re.search(r"integrator .* wall ([0-9.]+) s", out + err)
+        sim = float(m.group(1)) if m else None
         rows.append({"name": name, "wall_s": wall, "rtf": t_end / wall, "phases": phases(out + err),
-                     "rss_mb": rss, "rrd_mb_per_s": size / t_end if size is not None else None})
+                     "sim_s": sim, "rss_mb": rss,
+                     "rrd_mb_per_s": size / t_end if size is not None else None})
     # The start-up of each load model: the same command with 1 ms simulated.
     startup = {}
     for load in ["contact", "table"]:
@@ -398,10 +403,12 @@ def main():
     L.append("## Real-time factor of the reference scene\n")
     L.append(f"`vvl run scenes/reference.json --out summary.json --csv run.csv [--rrd run.rrd]`: {t_end} s "
              f"simulated (the whole schedule), process wall time best of {reps}, start-up included, one core.\n")
-    L.append("| run | wall (s) | real-time factor | peak memory (MB) | recording (MB per simulated s) |")
-    L.append("|---|---|---|---|---|")
+    L.append("| run | wall (s) | real-time factor | simulation alone (s) | its real-time factor | peak memory (MB) | recording (MB per simulated s) |")
+    L.append("|---|---|---|---|---|---|---|")
     for r in rt:
-        L.append(f"| {r['name']} | {r['wall_s']:.3f} | {r['rtf']:.2f} | {r['rss_mb']:.0f} | {fmt(r['rrd_mb_per_s'], 2)} |")
+        sim = r.get("sim_s")
+        L.append(f"| {r['name']} | {r['wall_s']:.3f} | {r['rtf']:.2f} | {fmt(sim)} | "
+                 f"{fmt(t_end / sim if sim else None, 1)} | {r['rss_mb']:.0f} | {fmt(r['rrd_mb_per_s'], 2)} |")
     L.append("")
     p = rt[0]["phases"]
     if p:
@@ -415,8 +422,11 @@ def main():
     L.append(f"Start-up (the same command with `--set sim.t_end_s=0.001`, best of {reps}): "
              f"{startup['contact']:.3f} s with the contact load, {startup['table']:.3f} s with the table "
              "load (the scene, the profile check and, for the table, its lock cycles in rapier).\n")
+    L.append("\"Simulation alone\" is the text summary's integrator wall time of that best run: from the "
+             "first step to the last, without the start-up and the writing of the outputs (for the table "
+             "load: the hydraulics alone).\n")
     L.append("Goals: >= 10x real time with the contact load without the recording, >= 8x with it; "
-             ">= 25x for the table load.\n")
+             ">= 25x for the table load (the hydraulics alone).\n")
 
     L.append("## In-process: `cargo bench --bench realtime`\n")
     L.append("```text\n" + bench + "\n```\n")
