@@ -17,7 +17,9 @@ this one run with both sides on this machine:
 4. the cam-tappet rig: vvl (rapier) at several steps and lobe vertex counts against
    MuJoCo on the same polygon, the cheapest setting of each that holds 5 um / 1 %;
 5. the studies' throughput on 1 and 2 threads and a tolerance study's wall time per
-   sample (issue figures: >= 1.8x on 2 cores; 1 000 samples within 5 minutes).
+   sample (issue figures: >= 1.8x on 2 cores; 1 000 samples within 5 minutes);
+6. instruction counts of three fixed runs under callgrind (tools/instructions.py, when
+   valgrind is installed): a speed figure that does not move with the host.
 
 The peers are pinned (tools/requirements-bench.txt) and installed by this tool in its
 own venv, ~/.cache/vvl-bench-py (VVL_BENCH_VENV to move it). vvl is built with
@@ -31,6 +33,7 @@ import math
 import os
 import platform
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -354,6 +357,15 @@ def studies(vvl, tmp, quick):
     return {"sweep_runs": 8, "sweep_wall": walls, "tolerance": tolerance}
 
 
+def instruction_counts():
+    """Section 6: tools/instructions.py's counts, or None without valgrind."""
+    if shutil.which("valgrind") is None:
+        return None
+    r = subprocess.run([sys.executable, os.path.join(HERE, "instructions.py"), "--json"], cwd=ROOT,
+                       check=True, capture_output=True, text=True)
+    return json.loads(r.stdout)
+
+
 def fmt(x, d=3):
     return "-" if x is None else f"{x:.{d}f}"
 
@@ -391,6 +403,8 @@ def main():
         rig = camrig(tmp, a.quick)
         print("benchmarks: studies", file=sys.stderr)
         st = studies(vvl, tmp, a.quick)
+    print("benchmarks: instruction counts (callgrind)", file=sys.stderr)
+    counts = instruction_counts()
 
     L = []
     L.append("# Benchmarks\n")
@@ -519,6 +533,23 @@ def main():
                  "is linear in their number; goal <= 5 min).\n")
         if t["plan"]:
             L.append(f"The every-switch schedule it ran: `{t['plan']}`\n")
+    L.append("## Instruction counts (callgrind)\n")
+    if counts is None:
+        L.append("Not measured: valgrind is not installed.\n")
+    else:
+        L.append("`python3 tools/instructions.py`: the instructions three fixed runs execute, which do not "
+                 "move with the host as the wall times above do (stable to about 0.02 % from run to run); "
+                 "each part's share is its inclusive count.\n")
+        names = counts["parts"]
+        L.append("| workload | simulated (s) | instructions (10^6) | per simulated s (10^6) | "
+                 + " | ".join(names) + " |")
+        L.append("|---|---|---|---|" + "---|" * len(names))
+        for r in counts["workloads"]:
+            t = r["instructions"]
+            cells = [f"{100 * r['parts'][n] / t:.1f} %" if n in r["parts"] else "-" for n in names]
+            L.append(f"| {r['workload']} | {r['simulated_s']} | {t / 1e6:.0f} | "
+                     f"{t / 1e6 / r['simulated_s']:.0f} | " + " | ".join(cells) + " |")
+        L.append("")
     write(a.out, "\n".join(L))
     print(f"benchmarks: wrote {a.out} and {png}", file=sys.stderr)
 

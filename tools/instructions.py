@@ -99,7 +99,7 @@ def main():
             results.append({"workload": label, "simulated_s": seconds, "instructions": total,
                             "parts": parts})
     if a.json:
-        print(json.dumps(results, indent=1))
+        print(json.dumps({"parts": [n for n, _ in PARTS], "workloads": results}, indent=1))
         return
     print("| workload | simulated (s) | instructions (10⁶) | per simulated s (10⁶) | "
           + " | ".join(name for name, _ in PARTS) + " |")
