@@ -108,6 +108,13 @@ def phases(text):
     return {k.strip(): float(v) for k, v in re.findall(r"([a-z +\-]+?) ([0-9.]+) s", m.group(1))}
 
 
+def simulation_wall(text):
+    """The simulation's own wall time (s) from a run's text summary (its integrator line:
+    without the start-up and the writing of the outputs), or None."""
+    m = re.search(r"integrator .* wall ([0-9.]+) s", text)
+    return float(m.group(1)) if m else None
+
+
 def environment(vvl):
     cpu = "unknown"
     try:
@@ -146,10 +153,7 @@ def realtime(vvl, reps, tmp):
     ]:
         wall, out, err, rss = best_wall(base + extra, reps)
         size = os.path.getsize(rrd) / 1e6 if "--rrd" in extra else None
-        # The simulation's own wall time (the text summary's integrator line): without
-        # the start-up and the writing of the outputs.
-        m = re.search(r"integrator .* wall ([0-9.]+) s", out + err)
-        sim = float(m.group(1)) if m else None
+        sim = simulation_wall(out + err)
         rows.append({"name": name, "wall_s": wall, "rtf": t_end / wall, "phases": phases(out + err),
                      "sim_s": sim, "rss_mb": rss,
                      "rrd_mb_per_s": size / t_end if size is not None else None})
@@ -235,9 +239,9 @@ def work_precision(vvl, tmp, quick):
             solve = math.inf
             for _ in range(3):
                 process, so, se, _ = timed(cmd)
-                # The solve alone, as for the peers: the integrator line's wall time.
-                m = re.search(r"integrator .* wall ([0-9.]+) s", so + se)
-                solve = min(solve, float(m.group(1)) if m else process)
+                # The solve alone, as for the peers.
+                sim = simulation_wall(so + se)
+                solve = min(solve, sim if sim is not None else process)
             st = json.load(open(summary))["integrator"]
             rows.append({"solver": f"vvl {method.upper()}", "rtol": rtol, "wall_s": solve,
                          "rhs": st["rhs_evals"] + st["jacobian_evals"] * columns,
@@ -358,12 +362,12 @@ def studies(vvl, tmp, quick):
 
 
 def instruction_counts():
-    """Section 6: tools/instructions.py's counts, or None without valgrind."""
+    """Section 6: tools/instructions.py's Markdown table, or None without valgrind."""
     if shutil.which("valgrind") is None:
         return None
-    r = subprocess.run([sys.executable, os.path.join(HERE, "instructions.py"), "--json"], cwd=ROOT,
+    r = subprocess.run([sys.executable, os.path.join(HERE, "instructions.py")], cwd=ROOT,
                        check=True, capture_output=True, text=True)
-    return json.loads(r.stdout)
+    return r.stdout.strip()
 
 
 def fmt(x, d=3):
@@ -540,16 +544,7 @@ def main():
         L.append("`python3 tools/instructions.py`: the instructions three fixed runs execute, which do not "
                  "move with the host as the wall times above do (stable to about 0.02 % from run to run); "
                  "each part's share is its inclusive count.\n")
-        names = counts["parts"]
-        L.append("| workload | simulated (s) | instructions (10^6) | per simulated s (10^6) | "
-                 + " | ".join(names) + " |")
-        L.append("|---|---|---|---|" + "---|" * len(names))
-        for r in counts["workloads"]:
-            t = r["instructions"]
-            cells = [f"{100 * r['parts'][n] / t:.1f} %" if n in r["parts"] else "-" for n in names]
-            L.append(f"| {r['workload']} | {r['simulated_s']} | {t / 1e6:.0f} | "
-                     f"{t / 1e6 / r['simulated_s']:.0f} | " + " | ".join(cells) + " |")
-        L.append("")
+        L.append(counts + "\n")
     write(a.out, "\n".join(L))
     print(f"benchmarks: wrote {a.out} and {png}", file=sys.stderr)
 

@@ -323,14 +323,13 @@ fn decimal(text: &[u8], digits: &mut [u8; 32]) -> (bool, usize, i64) {
 mod tests {
     use super::*;
 
-    /// The definition [`cell`] implements: the shorter of the two notations.
+    /// The definition [`cell`] implements: the shorter of the standard library's two
+    /// notations ([`crate::scene::json::short_number`]), `0` for zero, empty if undefined.
     fn reference(v: f64) -> String {
         if v == 0.0 {
             "0".into()
         } else if v.is_finite() {
-            let plain = format!("{v}");
-            let exp = format!("{v:e}");
-            if exp.len() < plain.len() { exp } else { plain }
+            crate::scene::json::short_number(v)
         } else {
             String::new()
         }
