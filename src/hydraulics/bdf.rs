@@ -55,6 +55,13 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// The error norm's scales about `y`: `atol·scale_i + rtol·|y_i|`, into `scale`.
+    fn error_scale<S: OdeSystem>(&self, sys: &S, y: &DVector<f64>, scale: &mut [f64]) {
+        for (i, s) in scale.iter_mut().enumerate() {
+            *s = self.atol * sys.tolerance_scale(i) + self.rtol * y[i].abs();
+        }
+    }
+
     /// Newton's tolerance `max(10ε/rtol, min(0.03, √rtol))` (module docs).
     fn newton_tolerance(&self) -> f64 {
         (10.0 * f64::EPSILON / self.rtol).max(0.03f64.min(self.rtol.sqrt()))
@@ -239,7 +246,6 @@ pub fn advance<S: OdeSystem>(
     if span <= 0.0 {
         return Ok(true);
     }
-    let n = sys.dim();
     let newton_tol = set.newton_tolerance();
     let mut t = t0;
     if !b.valid {
@@ -277,9 +283,7 @@ pub fn advance<S: OdeSystem>(
         }
         let safety =
             0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iterations) as f64;
-        for i in 0..n {
-            b.scale[i] = set.atol * sys.tolerance_scale(i) + set.rtol * b.y1[i].abs();
-        }
+        set.error_scale(sys, &b.y1, &mut b.scale);
         let error = error_constant(k) * norm(&b.dd, &b.scale);
         // (A non-finite estimate is a rejection too.)
         if !(error <= 1.0) {
@@ -405,9 +409,7 @@ pub fn first_step<S: OdeSystem>(
         stats.newton_failures += 1;
         return None;
     }
-    for i in 0..n {
-        b.scale[i] = set.atol * sys.tolerance_scale(i) + set.rtol * b.y1[i].abs();
-    }
+    set.error_scale(sys, &b.y1, &mut b.scale);
     let error = error_constant(1) * norm(&b.dd, &b.scale);
     Some((b.y1, error))
 }
@@ -436,9 +438,7 @@ fn solve<S: OdeSystem>(
         for j in 1..=k {
             b.psi.axpy(gamma(j) / alpha(k), &b.d[j], 1.0);
         }
-        for i in 0..n {
-            b.scale[i] = set.atol * sys.tolerance_scale(i) + set.rtol * b.y_pred[i].abs();
-        }
+        set.error_scale(sys, &b.y_pred, &mut b.scale);
     }
     let mut fresh = false;
     loop {
