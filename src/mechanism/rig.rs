@@ -155,8 +155,10 @@ pub fn polygon(outline: &[Vec2]) -> Option<ConvexPolygon> {
 /// Mass of the retainer in the rigs (kg): an assumption, 50 g of steel.
 pub const RETAINER_MASS_KG: f64 = 0.05;
 
-/// Adds the retainer: a dynamic body on a prismatic joint to `ground` along the unit
-/// shift direction `s`, its face a half-space without friction (set it on the returned
+/// Adds the retainer: a dynamic body, its rotation locked, on a prismatic joint to
+/// `ground` along the unit shift direction `s` (rapier's pin-slot joint, which is the
+/// prismatic joint without its angular row: the locked rotation makes that row carry
+/// nothing, and the results are bit for bit the prismatic joint's), its face a half-space without friction (set it on the returned
 /// collider for a friction rig) with outward normal `−s` (towards the cam), starting at height `h0` (m) along `s`. Returns the body, the face
 /// collider and the prismatic joint.
 pub fn add_retainer(
@@ -186,7 +188,7 @@ pub fn add_retainer(
     let joint = world.impulse_joints.insert(
         ground,
         body,
-        PrismaticJointBuilder::new(Vector::new(s.x, s.y)),
+        PinSlotJointBuilder::new(Vector::new(s.x, s.y)),
         true,
     );
     (body, face, joint)

@@ -209,8 +209,6 @@ pub enum Polygon {
     Sprag,
     /// The intermediate cam's output contour.
     Output,
-    /// The valve head.
-    ValveHead,
 }
 
 impl Polygon {
@@ -220,7 +218,6 @@ impl Polygon {
             Polygon::Lobe => "camshaft lobe",
             Polygon::Sprag => "sprag cam",
             Polygon::Output => "output contour",
-            Polygon::ValveHead => "valve head",
         }
     }
 }
@@ -236,7 +233,6 @@ impl MechanismError {
                 "mechanism.intermediate_cam"
             }
             MechanismError::Polygon(Polygon::Sprag) => "sprag_profile",
-            MechanismError::Polygon(Polygon::ValveHead) => "mechanism.valve_length_mm",
             MechanismError::NoRest { .. } => "mechanism.camshaft_axis_mm",
         }
     }

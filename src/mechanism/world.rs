@@ -11,14 +11,29 @@
 //! | camshaft | velocity-driven kinematic, centre of mass on its axis `C` | — | turns at crank speed / 2 |
 //! | lever | dynamic, mass `m_l`, inertia `I_l` about the pivot (centre of mass on the pivot) | revolute to the retainer at the pivot | return spring `T = T₀ + k_r·ψ'` towards the lobe |
 //! | retainer | dynamic, rotation locked | prismatic to the ground along the shift direction `s` | preload `F_p` onto the sprag cam |
-//! | sprag cam | dynamic, inertia of rotor + cam | revolute to the ground, limits = end stops | hydraulic torque, friction |
-//! | tappet/valve | dynamic, rotation locked | prismatic along y | valve spring `F₀ + k·x_v` upwards |
+//! | sprag cam | dynamic, inertia of rotor + cam | revolute to the ground, limits = end stops; a motor-only joint | hydraulic torque, friction |
+//! | tappet/valve | dynamic, rotation and x translation locked (a slide along y) | — | valve spring `F₀ + k·x_v` upwards |
+//!
+//! The retainer's slide guide is rapier's pin-slot joint (the prismatic joint without its
+//! angular row: the retainer's rotation is locked on the body, so that row never
+//! carried an impulse — the runs are bit for bit those with the prismatic joint), and
+//! the tappet needs no joint at all, its guide along the world's y axis being the
+//! body's locked axes. The hydraulics' implicit stiffness and damping act through a
+//! second joint on the sprag cam that has only its angular motor (no positional rows,
+//! which would repeat the hinge's). Each row removed is one fewer in every one of the
+//! solver's 16 passes per step: with the valve head's single contact point (below) the
+//! rapier step costs 18 % fewer instructions (docs/development.md, *Fewer solver
+//! rows*).
 //!
 //! Colliders and contact pairs ([`Pair`]; collision groups let each collider touch only
 //! its partner, [`pair_groups`]): lobe polygon ↔ lever follower face (half-space) =
 //! `cam_intermediate`; lever output contour polygon ↔ tappet face (half-space) =
 //! `intermediate_tappet`; sprag polygon ↔ retainer face (half-space) = `retainer_sprag`;
-//! valve head (rectangle) ↔ seat (ground half-space) = `valve_seat`.
+//! valve head ↔ seat (ground half-space) = `valve_seat`. The valve head's collider is
+//! a disc of the plate's thickness whose top is the plate's upper face at the stem's
+//! axis: the tappet can only slide along y, so the seat is one contact point (the
+//! plate's two corners were two, which split the same force) and the seat's friction
+//! acts on nothing (the tappet cannot move sideways). Recordings draw the plate.
 //!
 //! **Friction.** Every pair has its Coulomb coefficient `μ` (`mechanism.friction.<pair>`,
 //! given to both colliders; rapier's Coulomb cone per contact point, static and
@@ -249,9 +264,17 @@ fn add_camshaft(
 }
 
 /// The sprag cam + rotor: a hinge to the ground with the end stops as its limits and
-/// the Coulomb friction as its velocity motor; a second hinge carries the implicit
-/// hydraulic stiffness and damping in a force-based motor. Returns the body, its
-/// collider, its polygon and the second hinge.
+/// the Coulomb friction as its velocity motor; a second joint, with no positional rows
+/// (the hinge holds the axis), carries the implicit hydraulic stiffness and damping in
+/// a force-based angular motor (rapier has one motor per axis and joint). Returns the
+/// body, its collider, its polygon and the second joint.
+///
+/// Measured and not kept: the sprag body's translations locked instead of the hinge's
+/// two positional rows (−8 % of a run's instructions). The rigid axis makes the
+/// cam's rebound into the middle lock at the high → middle switch harder, and the
+/// pressure pulse it drives in the drained chamber a2 came out 1.5 MPa at the 5e-5 s
+/// coupling step against 0.36 MPa at half of it (the hinge's rows: 0.35 and 0.28):
+/// not converged in the step, so the hinge stays.
 fn add_sprag(
     world: &mut PhysicsWorld,
     setup: &MechanismSetup,
@@ -300,10 +323,10 @@ fn add_sprag(
     let linear_motor = world.impulse_joints.insert(
         ground,
         body,
-        RevoluteJointBuilder::new()
-            .motor_model(MotorModel::ForceBased)
-            .motor(theta0, 0.0, 0.0, 0.0)
-            .motor_max_force(f64::MAX),
+        GenericJointBuilder::new(JointAxesMask::empty())
+            .motor_model(JointAxis::AngX, MotorModel::ForceBased)
+            .set_motor(JointAxis::AngX, theta0, 0.0, 0.0, 0.0)
+            .motor_max_force(JointAxis::AngX, f64::MAX),
         true,
     );
     Ok((body, collider, poly, linear_motor))
@@ -384,8 +407,9 @@ fn add_lever(
 }
 
 /// The tappet and valve, closed: the tappet face one lash below the output contour's
-/// base arc, the valve head at the end of the stem, a prismatic joint along the valve
-/// axis. Returns the body, the face, the head and the face's rest height.
+/// base arc, the valve head at the end of the stem; the body's rotation and x
+/// translation locked, so it slides along the valve axis (y) with no joint. Returns
+/// the body, the face, the head and the face's rest height.
 fn add_tappet(
     world: &mut PhysicsWorld,
     setup: &MechanismSetup,
@@ -396,7 +420,7 @@ fn add_tappet(
     let tappet = world.bodies.insert(
         RigidBodyBuilder::dynamic()
             .translation(Vector::new(setup.tappet_x, y0))
-            .lock_rotations()
+            .locked_axes(LockedAxes::ROTATION_LOCKED | LockedAxes::TRANSLATION_LOCKED_X)
             .additional_mass_properties(MassProperties::new(
                 Vector::ZERO,
                 setup.tappet_mass,
@@ -413,20 +437,12 @@ fn add_tappet(
     let head = attach(
         world,
         setup,
-        ColliderBuilder::new(SharedShape::new(
-            polygon(&valve_head(setup.valve_length))
-                .ok_or(MechanismError::Polygon(Polygon::ValveHead))?,
+        ColliderBuilder::ball(0.5 * VALVE_HEAD_THICKNESS_M).translation(Vector::new(
+            0.0,
+            -setup.valve_length - 0.5 * VALVE_HEAD_THICKNESS_M,
         )),
         (Pair::ValveSeat, 0),
         tappet,
-    );
-    world.impulse_joints.insert(
-        parts.ground,
-        tappet,
-        PrismaticJointBuilder::new(Vector::new(0.0, 1.0))
-            .local_anchor1(Vector::new(setup.tappet_x, y0))
-            .local_anchor2(Vector::ZERO),
-        true,
     );
     Ok((tappet, face, head, y0))
 }
@@ -450,6 +466,9 @@ fn add_seat(
 
 /// The valve head in the tappet frame (m, counter-clockwise): a plate of
 /// [`VALVE_HEAD_THICKNESS_M`] whose upper face is `valve_length` below the tappet face.
+/// Recordings draw it; its collider is a disc touching the seat at the plate's upper
+/// face on the stem's axis ([`Mechanism::new`]: one contact point for a body that only
+/// slides along y).
 pub fn valve_head(valve_length: f64) -> [Vec2; 4] {
     let (w, lv) = (VALVE_HEAD_HALF_WIDTH_M, valve_length);
     [
