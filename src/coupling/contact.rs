@@ -519,7 +519,7 @@ pub fn run_contact(
         rows,
         load_model: LoadModel::Contact,
         phase_seconds: Some(model.times),
-
         interrupted,
+        chamber_extrema: model.actuator.chamber_extrema(),
     })
 }

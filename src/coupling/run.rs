@@ -461,6 +461,10 @@ pub struct RunOutput {
     /// Set when the caller stopped the run early (its progress callback returned false,
     /// e.g. on Ctrl-C): the rows up to then are complete.
     pub interrupted: bool,
+    /// The highest and the lowest pressure of each chamber (Pa gauge) at the end of
+    /// every accepted integrator step: a pulse shorter than the output step is sampled
+    /// by the rows, and caught here ([`crate::hydraulics::Extrema`]).
+    pub chamber_extrema: (PerChamber<f64>, PerChamber<f64>),
 }
 
 /// The first physical limit or law a row breaks: a chamber's absolute pressure more than

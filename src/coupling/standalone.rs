@@ -30,7 +30,7 @@ use super::run::{
 use super::table_load::TableLoad;
 use crate::hydraulics::{
     Circuit, CircuitOutput, DenseStep, Mode, OdeSystem, RotorDynamics, Stats, Workspace,
-    difference_jacobian,
+    chamber_extrema, difference_jacobian,
 };
 
 /// Index of the swing angle θ in the stand-alone state.
@@ -172,6 +172,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
     let mut stats = Stats::default();
     let mut h = setup.initial_step;
     let mut ws = Workspace::new(sys.dim());
+    ws.watch(circuit.layout.chambers.values().copied().collect(), &y);
     let mut rows = Rows {
         samples: vec![sample(&sys, 0.0, &y, mode)],
         events: Vec::new(),
@@ -290,6 +291,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
         load_model: LoadModel::Table,
         phase_seconds: None,
         interrupted,
+        chamber_extrema: chamber_extrema(ws.extrema()),
     }
 }
 

@@ -279,8 +279,11 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         switches.push(switch(setup, s, from.name(), c.mode, c.t_s, end));
         from = c.mode;
     }
-    let mut peaks = [f64::NEG_INFINITY; 4];
-    let mut min_p = f64::INFINITY;
+    // The integrator's steps catch what the rows only sample (a pulse shorter than the
+    // output step); the rows are in for runs that have no steps to watch.
+    let (step_max, step_min) = &out.chamber_extrema;
+    let mut peaks = step_max.0;
+    let mut min_p = step_min.values().copied().fold(f64::INFINITY, f64::min);
     let mut cav = 0.0;
     for w in s.windows(2) {
         for (c, &p) in w[1].chambers.iter() {

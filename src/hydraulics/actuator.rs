@@ -16,10 +16,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::circuit::{Circuit, CircuitOutput, CircuitParams};
+use super::circuit::{Circuit, CircuitOutput, CircuitParams, PerChamber};
 use super::dense_lu::DenseLu;
 use super::integrator::{Dirk, Workspace};
-use super::ode::{IntegratorError, OdeSystem, Stats, difference_jacobian};
+use super::ode::{Extrema, IntegratorError, OdeSystem, Stats, difference_jacobian};
 use super::valve::Mode;
 
 /// The circuit with the rotor's motion frozen over a step.
@@ -136,7 +136,8 @@ impl Actuator {
         let n = circuit.layout.end;
         let mut y = DVector::zeros(n);
         circuit.initial_state(mode, y.as_mut_slice());
-        let ws = Workspace::new(circuit.layout.end);
+        let mut ws = Workspace::new(circuit.layout.end);
+        ws.watch(circuit.layout.chambers.values().copied().collect(), &y);
         Actuator {
             circuit,
             y,
@@ -166,6 +167,12 @@ impl Actuator {
     /// The circuit.
     pub fn circuit(&self) -> &Circuit {
         &self.circuit
+    }
+
+    /// The highest and the lowest pressure of each chamber so far (Pa gauge): at the
+    /// start and at the end of every accepted integrator step ([`Workspace::watch`]).
+    pub fn chamber_extrema(&self) -> (PerChamber<f64>, PerChamber<f64>) {
+        chamber_extrema(self.ws.extrema())
     }
 
     /// The drive torque's sensitivities `(∂T/∂θ, ∂T/∂θ')` at the end of a step of length
@@ -287,4 +294,16 @@ impl Actuator {
         self.end_eval = Some((theta, omega, dy, out.drive_torque));
         Ok(out)
     }
+}
+
+/// The chambers' extremes of a workspace watching the chambers in [`super::Chamber`] order
+/// (`(max, min)`, Pa gauge; ∓∞ without a watch).
+pub fn chamber_extrema(x: Option<&Extrema>) -> (PerChamber<f64>, PerChamber<f64>) {
+    let pick = |v: Option<&Vec<f64>>, none: f64| {
+        PerChamber::from_fn(|c| v.and_then(|v| v.get(c.index()).copied()).unwrap_or(none))
+    };
+    (
+        pick(x.map(|x| &x.max), f64::NEG_INFINITY),
+        pick(x.map(|x| &x.min), f64::INFINITY),
+    )
 }

@@ -41,7 +41,7 @@
 use nalgebra::DVector;
 
 use super::dense_lu::DenseLu;
-use super::ode::{DenseStep, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
+use super::ode::{DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
 
 /// The tolerances and limits of a BDF advance (from [`super::Dirk`]'s).
 #[derive(Debug, Clone, Copy)]
@@ -240,6 +240,7 @@ pub fn advance<S: OdeSystem>(
     stats: &mut Stats,
     jac: &mut KeptJacobian,
     b: &mut History,
+    mut extrema: Option<&mut Extrema>,
     mut observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
 ) -> Result<bool, IntegratorError> {
     let span = t_end - t0;
@@ -311,6 +312,9 @@ pub fn advance<S: OdeSystem>(
             a[i] += &c[0];
         }
         y.copy_from(&b.d[0]);
+        if let Some(x) = extrema.as_mut() {
+            x.observe(y.as_slice());
+        }
         let t_start = t;
         t = t_new;
         if let Some(obs) = observe.as_mut() {
@@ -542,7 +546,7 @@ mod tests {
             observe: Option<&mut dyn FnMut(&DenseStep<'_>) -> bool>,
         ) -> bool {
             let Self { jac, hist, h, st } = self;
-            advance(s, sys, span, y, h, st, jac, hist, observe).unwrap()
+            advance(s, sys, span, y, h, st, jac, hist, None, observe).unwrap()
         }
     }
 

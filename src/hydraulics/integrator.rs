@@ -54,7 +54,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::bdf::{self, History};
 use super::dense_lu::DenseLu;
-use super::ode::{DenseStep, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
+use super::ode::{DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
 
 /// The DIRK method.
 #[derive(
@@ -203,7 +203,22 @@ impl Workspace {
             eta: 1.0,
             last_k: None,
             bdf: History::new(n),
+            extrema: None,
         }
+    }
+
+    /// Watches the state components `indices` from now on: their largest and smallest
+    /// value at the end of every accepted step, and in `y` itself (the state the next
+    /// advance starts from), are in [`Self::extrema`].
+    pub fn watch(&mut self, indices: Vec<usize>, y: &DVector<f64>) {
+        let mut x = Extrema::new(indices);
+        x.observe(y.as_slice());
+        self.extrema = Some(x);
+    }
+
+    /// The extremes of the watched components so far ([`Self::watch`]).
+    pub fn extrema(&self) -> Option<&Extrema> {
+        self.extrema.as_ref()
     }
 
     /// The Jacobian of the last step if it is still valid (it may be a few steps old:
@@ -286,6 +301,8 @@ pub struct Workspace {
     last_k: Option<DVector<f64>>,
     /// BDF's history ([`super::bdf`]).
     bdf: History,
+    /// The watched components' extremes over the accepted steps ([`Self::watch`]).
+    extrema: Option<Extrema>,
 }
 
 impl Dirk {
@@ -525,7 +542,10 @@ impl Dirk {
     ) -> Result<bool, IntegratorError> {
         let Some(tab) = self.method.tableau() else {
             let Workspace {
-                jac, bdf: history, ..
+                jac,
+                bdf: history,
+                extrema,
+                ..
             } = w;
             return bdf::advance(
                 &self.bdf_settings(),
@@ -536,6 +556,7 @@ impl Dirk {
                 stats,
                 jac,
                 history,
+                extrema.as_mut(),
                 observe,
             );
         };
@@ -573,6 +594,9 @@ impl Dirk {
                         w.y0.copy_from(y);
                     }
                     y.copy_from(&w.y1);
+                    if let Some(x) = w.extrema.as_mut() {
+                        x.observe(y.as_slice());
+                    }
                     let k_last = &w.ks[tab.b.len() - 1];
                     match w.last_k.as_mut() {
                         Some(f) => f.copy_from(k_last),
@@ -676,6 +700,42 @@ mod tests {
             .advance_dense(&Osc, 0.0, &mut y, 10.0, &mut h, &mut st, &mut w, observe)
             .unwrap();
         (done, y, st)
+    }
+
+    #[test]
+    fn the_watch_takes_the_extremes_of_every_step_and_changes_no_step() {
+        // The oscillator (cos t, −sin t) over 10 s swings through ±1 in both components;
+        // the extremes at the steps' ends are within the steps' spacing and the error
+        // of ±1, and the watched run ends bit for bit where the unwatched one does.
+        for m in [Method::Sdirk2, Method::Esdirk3, Method::Bdf] {
+            let s = Dirk {
+                rtol: 1e-6,
+                atol: 1e-6,
+                ..method(m)
+            };
+            let run = |watch: bool| {
+                let mut y = DVector::from_vec(vec![1.0, 0.0]);
+                let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
+                if watch {
+                    w.watch(vec![0, 1], &y);
+                }
+                s.advance_with(&Osc, 0.0, &mut y, 10.0, &mut h, &mut st, &mut w)
+                    .unwrap();
+                (y, st, w.extrema().cloned())
+            };
+            let (y_plain, st_plain, none) = run(false);
+            let (y, st, x) = run(true);
+            assert!(none.is_none());
+            assert_eq!(y, y_plain, "{m:?}: the same end state");
+            assert_eq!(st.steps, st_plain.steps, "{m:?}: the same steps");
+            let x = x.expect("watched");
+            // The initial state is in: y₀ starts at its maximum, 1.
+            assert_eq!(x.max[0], 1.0, "{m:?}");
+            for (k, (hi, lo)) in x.max.iter().zip(&x.min).enumerate() {
+                assert!((hi - 1.0).abs() < 1e-3, "{m:?}: max of y{k} = {hi}");
+                assert!((lo + 1.0).abs() < 1e-3, "{m:?}: min of y{k} = {lo}");
+            }
+        }
     }
 
     #[test]

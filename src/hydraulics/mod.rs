@@ -32,7 +32,9 @@ mod rotor;
 mod rotor_dynamics;
 mod valve;
 
-pub use actuator::{Actuator, STALL_CHUNK_S, STALL_MAX_S, STALL_TOLERANCE, Stalled, stalled};
+pub use actuator::{
+    Actuator, STALL_CHUNK_S, STALL_MAX_S, STALL_TOLERANCE, Stalled, chamber_extrema, stalled,
+};
 pub use check_valve::{PilotCheckValve, smoothstep};
 pub use circuit::{
     Chamber, Circuit, CircuitOutput, CircuitParams, FLOW_SCALE_M3_S, Flows, LPM_PER_M3_S, Layout,
@@ -43,7 +45,7 @@ pub use dense_lu::DenseLu;
 pub use fluid::Fluid;
 pub use integrator::{Dirk, Method, Workspace};
 pub use leakage::gap_flow;
-pub use ode::{DenseStep, IntegratorError, OdeSystem, Stats, difference_jacobian};
+pub use ode::{DenseStep, Extrema, IntegratorError, OdeSystem, Stats, difference_jacobian};
 pub use orifice::Orifice;
 pub use port_c::{PortCGeometry, segment_area};
 pub use rotor::{Leakage, RotorGeometry};

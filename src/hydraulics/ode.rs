@@ -160,6 +160,42 @@ pub enum IntegratorError {
     },
 }
 
+/// The largest and smallest value of chosen state components at the end of every
+/// accepted step ([`super::Workspace::watch`]): the integrator's own resolution, so a
+/// pulse shorter than an output step is caught where the output rows would only sample
+/// it (the chamber pressures' peaks, [`crate::coupling::RunOutput::chamber_extrema`]).
+/// The end of a step, not the interpolant between ends: a peak between two step ends
+/// is within the step's error tolerance of the larger end where the steps resolve it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Extrema {
+    indices: Vec<usize>,
+    /// Largest value of each watched component (in the order given), −∞ before any.
+    pub max: Vec<f64>,
+    /// Smallest value of each watched component, +∞ before any.
+    pub min: Vec<f64>,
+}
+
+impl Extrema {
+    /// Watches the components `indices`.
+    pub fn new(indices: Vec<usize>) -> Self {
+        let n = indices.len();
+        Self {
+            indices,
+            max: vec![f64::NEG_INFINITY; n],
+            min: vec![f64::INFINITY; n],
+        }
+    }
+
+    /// Takes the state `y` into the extremes.
+    pub fn observe(&mut self, y: &[f64]) {
+        for (k, &i) in self.indices.iter().enumerate() {
+            let v = y[i];
+            self.max[k] = self.max[k].max(v);
+            self.min[k] = self.min[k].min(v);
+        }
+    }
+}
+
 /// One accepted step of [`super::Dirk::advance_dense`]: its ends and the state and its
 /// derivative there. The DIRK methods are stiffly accurate (`y₁` is the last stage, whose
 /// `K` is `f(t₁, y₁)` to Newton's tolerance) and BDF's derivative is its interpolating

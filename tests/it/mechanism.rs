@@ -303,38 +303,52 @@ fn coupled_response_converges_in_the_mechanical_step() {
     assert!((r1 - r2).abs() <= 0.02 * r2, "{r1} vs {r2}");
 }
 
-/// The chambers' peak pressures converge in the integration tolerance with the contact
-/// load: the reference to 2.7 s (through the high → middle switch, whose rebound at
-/// 2.61 s drives a pressure pulse in the drained chamber a2) at the scene's rtol 1e-4
-/// and at 3e-5 against 1e-5, a1, b1, b2 within 3 %. a2 only within ±25 %: its peak on
-/// the 0.25 ms output grid samples a pulse about 0.2 ms wide, so it is where the pulse
-/// falls between two grid points that sets it, not the tolerance (measured 2026-12-20
-/// with the valve seat's single contact point: 0.298–0.313 MPa at rtol 1e-4 ×
-/// (1 ± 1e-3, 1 ± 1e-2), 0.329–0.368 at 3e-5, 0.293–0.312 at 1e-5 and 0.311 at 1e-6,
-/// while the pulse itself, on a 50 µs grid, peaks at 0.89 MPa at rtol 1e-4 and 1.78
-/// at 1e-6; docs/outputs.md). With the pressures' absolute tolerance at rtol × 1 MPa
-/// (100 Pa) a2's grid peak at rtol 1e-4 came out 0.649 MPa, twice the converged 0.30 —
-/// what this test guards (`hydraulics::PRESSURE_SCALE_PA`).
+/// The chambers' peak pressures (the highest at the end of any integrator step) with
+/// the contact load, through the high → middle switch (the reference to 2.7 s). a1, b1
+/// and b2 converge in the tolerance: at the scene's rtol 1e-4 and at 3e-5 within 3 % of
+/// 1e-5. a2 does not, and not in the tolerance: the cam's rebound into the middle lock
+/// at 2.61 s drives a pulse about 0.2 ms wide into the drained chamber, and the
+/// hydraulics sees the rotor's speed frozen over each coupling step, so the pulse is a
+/// coupling-step figure (measured 2026-12-20: 0.87 MPa at the scene's 5e-5 s and rtol
+/// 1e-4, 1.95 at rtol 1e-5; 0.54 at 2.5e-5 s and 0.64 at 1.25e-5 s, either rtol).
+/// Asked: the two finer steps within 20 % of each other, and the scene's setting above
+/// the finer step's but by less than 1.6 times — an over-estimate, bounded
+/// (docs/outputs.md).
 #[test]
-fn the_chambers_peak_pressures_converge_in_the_tolerance_with_the_contact_load() {
-    let peaks = |rtol: &str| {
-        let p = reference_summary(&["sim.t_end_s=2.7".into(), format!("sim.rtol={rtol}")])
-            .peak_chamber_pressures_mpa_g;
+fn the_chambers_peak_pressures_converge_in_the_tolerance_and_the_rebound_pulse_in_the_step() {
+    let peaks = |sets: &[&str]| {
+        let mut all = vec!["sim.t_end_s=2.7".to_string()];
+        all.extend(sets.iter().map(|s| s.to_string()));
+        let p = reference_summary(&all).peak_chamber_pressures_mpa_g;
         [("a1", p.a1), ("a2", p.a2), ("b1", p.b1), ("b2", p.b2)]
     };
-    let (scene, mid, fine) = (peaks("1e-4"), peaks("3e-5"), peaks("1e-5"));
+    let scene = peaks(&[]);
+    let (mid, fine) = (peaks(&["sim.rtol=3e-5"]), peaks(&["sim.rtol=1e-5"]));
+    let half = peaks(&["mechanism.step_s=2.5e-5"]);
+    let quarter = peaks(&["mechanism.step_s=1.25e-5"]);
     eprintln!(
-        "peak chamber pressures (MPa) at rtol 1e-4: {scene:?}, 3e-5: {mid:?}, 1e-5: {fine:?}"
+        "peak chamber pressures (MPa) at rtol 1e-4: {scene:?}, 3e-5: {mid:?}, 1e-5: {fine:?}; \
+         at 2.5e-5 s: {half:?}, 1.25e-5 s: {quarter:?}"
     );
     for (rtol, peaks) in [("1e-4", &scene), ("3e-5", &mid)] {
         for ((name, a), (_, b)) in peaks.iter().zip(&fine) {
-            let within = if *name == "a2" { 0.25 } else { 0.03 };
-            assert!(
-                (a - b).abs() <= within * b,
-                "{name}: {a} MPa at rtol {rtol}, {b} at 1e-5"
-            );
+            if *name != "a2" {
+                assert!(
+                    (a - b).abs() <= 0.03 * b,
+                    "{name}: {a} MPa at rtol {rtol}, {b} at 1e-5"
+                );
+            }
         }
     }
+    let (a2, a2_half, a2_quarter) = (scene[1].1, half[1].1, quarter[1].1);
+    assert!(
+        (a2_half - a2_quarter).abs() <= 0.2 * a2_quarter,
+        "a2's rebound pulse: {a2_half} MPa at 2.5e-5 s, {a2_quarter} at 1.25e-5 s"
+    );
+    assert!(
+        a2 >= a2_quarter && a2 <= 1.6 * a2_quarter,
+        "a2's rebound pulse: {a2} MPa at the scene's step, {a2_quarter} at 1.25e-5 s"
+    );
 }
 
 /// What the coupling step (`mechanism.step_s`: the hydraulics and rapier exchange θ, θ'

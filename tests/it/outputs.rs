@@ -403,11 +403,13 @@ fn concurrent_runs_wait_for_each_others_writes() {
 #[cfg(target_os = "linux")]
 #[test]
 fn ctrl_c_during_a_long_run_writes_complete_outputs_marked_interrupted() {
-    // The reference schedule with the contact load: about 5 s of wall time here.
+    // The reference with the contact load, run on to 30 s (about 10 s of wall time
+    // here; the 6.1 s schedule alone took 1.5–2.5 s by 2026-12-20, which let the
+    // interrupt arrive after the simulation, during the writing).
     let dir = tempdir();
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_vvl"))
         .current_dir(repo())
-        .args(["run", SCENE, "--out"])
+        .args(["run", SCENE, "--set", "sim.t_end_s=30", "--out"])
         .arg(dir.path().join("s.json"))
         .arg("--csv")
         .arg(dir.path().join("r.csv"))
@@ -430,7 +432,7 @@ fn ctrl_c_during_a_long_run_writes_complete_outputs_marked_interrupted() {
     assert_eq!(s["status"], "interrupted");
     assert_eq!(s["verdict"]["pass"], false);
     let t_end = s["t_end_s"].as_f64().unwrap();
-    assert!(t_end > 0.0 && t_end < 6.1, "{t_end}");
+    assert!(t_end > 0.0 && t_end < 30.0, "{t_end}");
     // The CSV holds every row up to the summary's end, and not one more.
     let csv = std::fs::read_to_string(dir.path().join("r.csv")).unwrap();
     let last_t: f64 = csv
