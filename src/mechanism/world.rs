@@ -271,8 +271,8 @@ fn add_camshaft(
 ///
 /// Measured and not kept: the sprag body's translations locked instead of the hinge's
 /// two positional rows (−8 % of a run's instructions). The rigid axis makes the
-/// cam's rebound into the middle lock at the high → middle switch harder, and the
-/// pressure pulse it drives in the drained chamber a2 came out 1.5 MPa at the 5e-5 s
+/// collapse of a2's cavity in the high → middle switch harder (the cam swings back
+/// onto it after a valve event), and its pressure pulse came out 1.5 MPa at the 5e-5 s
 /// coupling step against 0.36 MPa at half of it (the hinge's rows: 0.35 and 0.28):
 /// not converged in the step, so the hinge stays.
 fn add_sprag(

@@ -306,16 +306,16 @@ fn coupled_response_converges_in_the_mechanical_step() {
 /// The chambers' peak pressures (the highest at the end of any integrator step) with
 /// the contact load, through the high → middle switch (the reference to 2.7 s). a1, b1
 /// and b2 converge in the tolerance: at the scene's rtol 1e-4 and at 3e-5 within 3 % of
-/// 1e-5. a2 does not, and not in the tolerance: the cam's rebound into the middle lock
-/// at 2.61 s drives a pulse about 0.2 ms wide into the drained chamber, and the
-/// hydraulics sees the rotor's speed frozen over each coupling step, so the pulse is a
+/// 1e-5. a2 does not, and not in the tolerance: a valve event carries the cam forward
+/// while a2 cavitates, the cam swings back, and the collapse of a2's cavity at 2.61 s
+/// is a pulse about 0.2 ms wide; the hydraulics sees the rotor's speed frozen over each coupling step, so the pulse is a
 /// coupling-step figure (measured 2026-12-20: 0.87 MPa at the scene's 5e-5 s and rtol
 /// 1e-4, 1.95 at rtol 1e-5; 0.54 at 2.5e-5 s and 0.64 at 1.25e-5 s, either rtol).
 /// Asked: the two finer steps within 20 % of each other, and the scene's setting above
 /// the finer step's but by less than 1.6 times — an over-estimate, bounded
 /// (docs/outputs.md).
 #[test]
-fn the_chambers_peak_pressures_converge_in_the_tolerance_and_the_rebound_pulse_in_the_step() {
+fn the_chambers_peak_pressures_converge_in_the_tolerance_and_a_cavity_collapse_in_the_step() {
     let peaks = |sets: &[&str]| {
         let mut all = vec!["sim.t_end_s=2.7".to_string()];
         all.extend(sets.iter().map(|s| s.to_string()));
@@ -343,11 +343,11 @@ fn the_chambers_peak_pressures_converge_in_the_tolerance_and_the_rebound_pulse_i
     let (a2, a2_half, a2_quarter) = (scene[1].1, half[1].1, quarter[1].1);
     assert!(
         (a2_half - a2_quarter).abs() <= 0.2 * a2_quarter,
-        "a2's rebound pulse: {a2_half} MPa at 2.5e-5 s, {a2_quarter} at 1.25e-5 s"
+        "a2's cavity-collapse pulse: {a2_half} MPa at 2.5e-5 s, {a2_quarter} at 1.25e-5 s"
     );
     assert!(
         a2 >= a2_quarter && a2 <= 1.6 * a2_quarter,
-        "a2's rebound pulse: {a2} MPa at the scene's step, {a2_quarter} at 1.25e-5 s"
+        "a2's cavity-collapse pulse: {a2} MPa at the scene's step, {a2_quarter} at 1.25e-5 s"
     );
 }
 
