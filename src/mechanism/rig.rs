@@ -32,6 +32,18 @@ pub const LOCKED_ROTATION_INERTIA: f64 = 1.0;
 /// its axis (measured: else it turns about the outline's centroid).
 pub const KINEMATIC_MASS: f64 = 1.0;
 
+/// How far apart two colliders may be for rapier to keep their speculative contact
+/// points (m): rapier's `normalized_prediction_distance`, whose default of 0.02 (20 mm
+/// with its length unit of 1 m) kept every pair's contact rows in the solve across the
+/// whole valve lift (6 mm) and lash (20 µm), where they carry nothing but cost the
+/// solver's 16 passes of every step. 0.5 mm is eight fine steps (5e-5 s) of the fastest
+/// approach of two bodies in the reference, the valve landing on its seat at 1.24 m/s,
+/// so no contact can close unseen within a step. Measured: the reference's contact,
+/// every-switch and table-load CSVs are bit for bit the same as with rapier's 20 mm,
+/// and a study sample costs 2.3 % fewer instructions (docs/development.md, *Fewer
+/// solver rows*).
+pub const PREDICTION_DISTANCE_M: f64 = 5e-4;
+
 /// Settings of the rig (SI); defaults in each field's doc.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigSettings {
@@ -76,6 +88,7 @@ impl RigSettings {
         ip.contact_recycling = self.contact_recycling;
         ip.num_solver_iterations = self.solver_iterations;
         ip.num_internal_pgs_iterations = self.pgs_iterations;
+        ip.normalized_prediction_distance = PREDICTION_DISTANCE_M / ip.length_unit;
         // No continuous collision detection: every body moves micrometres per step, and
         // rapier's automatic CCD recomputed each polygon's centroid from its thousands of
         // vertices every step (8 % of a mechanism run).
