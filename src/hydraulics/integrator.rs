@@ -19,16 +19,16 @@
 //! ```
 //!
 //! Each implicit stage is a Newton solve with `M` (J from [`OdeSystem::jacobian`],
-//! [`super::DenseLu`]) from the predictor `Z_i⁰ = base_i + hγ K_{i−1}`; the first
-//! stage's `K_0` is the last accepted step's last `K`, which is `f` at the state the
+//! [`super::DenseLu`]) from the predictor `Z_i⁰ = base_i + hγ K_{i−1}`; for the first
+//! stage `K_{i−1}` is the last accepted step's last `K`, which is `f` at the state the
 //! step starts from (both methods are stiffly accurate) as the inputs stood then — in
 //! the coupled run the rotor's θ, θ' have moved since, so it is a guess, not `f(y)`:
 //! Newton converges from it all the same, in 10 % fewer iterations than from `Z = y`
-//! (the every-switch contact run: 214 392 → 191 835). Newton is stopped when the estimated remaining error `η·‖ΔZ‖`,
-//! `η = θ/(1 − θ)` from the contraction `θ` of successive corrections, is below the
-//! method's tolerance (a diverging iteration, `θ ≥ 1`, fails the step). J and the LU
-//! are kept between steps (a [`Workspace`]) while Newton converges in at most 3
-//! iterations per stage; the LU is redone when h changes (by more than 1e-9: a step a
+//! (the every-switch contact run: 214 392 → 191 835). Newton is stopped when the
+//! estimated remaining error `η·‖ΔZ‖`, `η = θ/(1 − θ)` from the contraction `θ` of
+//! successive corrections, is below the method's tolerance (a diverging iteration,
+//! `θ ≥ 1`, fails the step). J and the LU are kept between steps (a [`Workspace`])
+//! while Newton converges in at most 3 iterations per stage; the LU is redone when h changes (by more than 1e-9: a step a
 //! rounding error off the LU's is taken on it), J when Newton slows down or fails. The
 //! error, filtered through `M⁻¹` so that stiff components do not inflate it (Hairer &
 //! Wanner, *Solving ODEs II*, §IV.8), is measured in the weighted RMS norm with
