@@ -279,8 +279,8 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         switches.push(switch(setup, s, from.name(), c.mode, c.t_s, end));
         from = c.mode;
     }
-    // The integrator's steps catch what the rows only sample (a pulse shorter than the
-    // output step); the rows are in for runs that have no steps to watch.
+    // The integrator's step ends catch what the rows only sample (a pulse shorter than
+    // the output step); the rows count too, for a dense-output row between two ends.
     let (step_max, step_min) = &out.chamber_extrema;
     let mut peaks = step_max.0;
     let mut min_p = step_min.values().copied().fold(f64::INFINITY, f64::min);

@@ -299,11 +299,11 @@ impl Actuator {
 /// The chambers' extremes of a workspace watching the chambers in [`super::Chamber`] order
 /// (`(max, min)`, Pa gauge; ∓∞ without a watch).
 pub fn chamber_extrema(x: Option<&Extrema>) -> (PerChamber<f64>, PerChamber<f64>) {
-    let pick = |v: Option<&Vec<f64>>, none: f64| {
-        PerChamber::from_fn(|c| v.and_then(|v| v.get(c.index()).copied()).unwrap_or(none))
+    let of = |v: Option<&Vec<f64>>, none: f64| {
+        PerChamber::from_fn(|c| v.and_then(|v| v.get(c.index())).copied().unwrap_or(none))
     };
     (
-        pick(x.map(|x| &x.max), f64::NEG_INFINITY),
-        pick(x.map(|x| &x.min), f64::INFINITY),
+        of(x.map(|x| &x.max), f64::NEG_INFINITY),
+        of(x.map(|x| &x.min), f64::INFINITY),
     )
 }

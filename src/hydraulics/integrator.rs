@@ -28,12 +28,14 @@
 //! estimated remaining error `η·‖ΔZ‖`, `η = θ/(1 − θ)` from the contraction `θ` of
 //! successive corrections, is below the method's tolerance (a diverging iteration,
 //! `θ ≥ 1`, fails the step). J and the LU are kept between steps (a [`Workspace`])
-//! while Newton converges in at most 3 iterations per stage; the LU is redone when h changes (by more than 1e-9: a step a
-//! rounding error off the LU's is taken on it), J when Newton slows down or fails. The
+//! while Newton converges in at most 3 iterations per stage; the LU is redone when h
+//! changes (by more than 1e-9: a step a rounding error off the LU's is taken on it), J
+//! when Newton slows down or fails. The
 //! error, filtered through `M⁻¹` so that stiff components do not inflate it (Hairer &
 //! Wanner, *Solving ODEs II*, §IV.8), is measured in the weighted RMS norm with
-//! `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below
-//! 30 % is not taken, so that the LU can be reused).
+//! `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with
+//! `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below 30 %
+//! is not taken, so that the LU can be reused).
 //!
 //! **Dense output** ([`Dirk::advance_dense`], [`DenseStep`]): between the ends of an
 //! accepted step the state is the cubic Hermite interpolant of `y₀, f(t₀, y₀), y₁,

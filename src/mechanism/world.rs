@@ -213,7 +213,7 @@ impl Mechanism {
             pivot: setup.pivot_at(h0),
         };
         let (lever, lever_face, output, output_outline) = add_lever(&mut world, setup, &parts)?;
-        let (tappet, tappet_face, head, tappet_y0) = add_tappet(&mut world, setup, &parts)?;
+        let (tappet, tappet_face, head, tappet_y0) = add_tappet(&mut world, setup, &parts);
         let seat = add_seat(&mut world, setup, &parts, tappet_y0);
         Ok(Self {
             world,
@@ -414,7 +414,7 @@ fn add_tappet(
     world: &mut PhysicsWorld,
     setup: &MechanismSetup,
     parts: &Parts,
-) -> Result<(RigidBodyHandle, ColliderHandle, ColliderHandle, f64), MechanismError> {
+) -> (RigidBodyHandle, ColliderHandle, ColliderHandle, f64) {
     let ch = &setup.chain;
     let y0 = parts.pivot.y - ch.output_base - ch.lash;
     let tappet = world.bodies.insert(
@@ -444,7 +444,7 @@ fn add_tappet(
         (Pair::ValveSeat, 0),
         tappet,
     );
-    Ok((tappet, face, head, y0))
+    (tappet, face, head, y0)
 }
 
 /// The valve seat: a ground half-space under the closed valve head.
