@@ -16,7 +16,9 @@
 //! `error`, then the run's figures: for each commanded switch of the base scene
 //! `sw<k>_<from>_<to>_response_s` and `…_reached`, then `verdict_pass`,
 //! `min_lock_margin_mm` (over the valve events locked throughout; contact load),
-//! `peak_pressure_mpa_g`, `peak_sprag_load_n` (contact load), `max_setback_deg`.
+//! `peak_pressure_mpa_g`, `peak_pressure_cavity_collapse` (1 when that peak is a
+//! cavity's collapse, [`Summary::cavity_collapse_peaks`]: not converged in the coupling
+//! step), `peak_sprag_load_n` (contact load), `max_setback_deg`.
 //! Numbers are written as in a run's CSV (shortest round-trip text), so the override
 //! `KEY=<cell>` of a row reproduces its run exactly.
 //!
@@ -363,6 +365,7 @@ pub fn figure_columns(base: &Scene) -> Vec<String> {
             "verdict_pass",
             "min_lock_margin_mm",
             "peak_pressure_mpa_g",
+            "peak_pressure_cavity_collapse",
             "peak_sprag_load_n",
             "max_setback_deg",
         ]
@@ -414,6 +417,11 @@ fn figures(summary: &Summary, switches: usize) -> Vec<String> {
     let load = mech.and_then(MechanismReport::peak_sprag_load_n);
     cells.push(margin.map_or(String::new(), cell));
     cells.push(cell(summary.peak_pressure_mpa_g));
+    let collapse = summary
+        .cavity_collapse_peaks
+        .iter()
+        .any(|c| c.pressure_mpa_g == summary.peak_pressure_mpa_g);
+    cells.push(u8::from(collapse).to_string());
     cells.push(load.map_or(String::new(), cell));
     cells.push(cell(
         summary

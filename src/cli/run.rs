@@ -342,6 +342,22 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
         super::nz(s.cavitation_s, 4),
         s.check_valve_closures
     )?;
+    // Which figure of the pulse to trust: docs/model.md, *Known numerical error*.
+    let caveat = if s.mechanism.is_some() {
+        "its height not converged in mechanism.step_s"
+    } else {
+        "converged in sim.rtol; the model does not track the cavity's volume"
+    };
+    for c in &s.cavity_collapse_peaks {
+        writeln!(
+            o,
+            "  {} peak {:.3} MPa gauge at {:.4} s, {:.1} ms after its cavity: a cavity's collapse, {caveat} (docs/model.md)",
+            c.chamber,
+            c.pressure_mpa_g,
+            c.t_s,
+            1e3 * c.after_cavity_s
+        )?;
+    }
     writeln!(
         o,
         "  volume balance residual {:.2e} (relative), integrator {} steps ({} rejected), wall {:.3} s",

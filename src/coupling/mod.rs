@@ -37,7 +37,8 @@ pub use run::{
 };
 pub use standalone::{OMEGA, OMEGA_SCALE_RAD_S, Standalone, THETA, run};
 pub use summary::{
-    ChamberPressures, InputHash, IntegratorReport, ProfileVerdict, Provenance, Summary, SwitchId,
-    SwitchReport, Verdict, summarise, summarise_mechanism,
+    CAVITY_COLLAPSE_WINDOW_S, CavityCollapsePeak, ChamberPressures, InputHash, IntegratorReport,
+    ProfileVerdict, Provenance, Summary, SwitchId, SwitchReport, Verdict, summarise,
+    summarise_mechanism,
 };
 pub use table_load::{CYCLE_RAD, TableLoad};

@@ -10,8 +10,8 @@
 use serde::Serialize;
 
 use crate::hydraulics::{
-    Chamber, CircuitOutput, CircuitParams, Dirk, IntegratorError, Line, Mode, PerChamber, PerLine,
-    RotorDynamics, Stats, VolumeBalance,
+    Chamber, ChamberExtrema, CircuitOutput, CircuitParams, Dirk, IntegratorError, Line, Mode,
+    PerChamber, PerLine, RotorDynamics, Stats, VolumeBalance,
 };
 use crate::mechanism::MechanismRow;
 
@@ -463,8 +463,9 @@ pub struct RunOutput {
     pub interrupted: bool,
     /// The highest and the lowest pressure of each chamber (Pa gauge) at the end of
     /// every accepted integrator step: a pulse shorter than the output step is sampled
-    /// by the rows, and caught here ([`crate::hydraulics::Extrema`]).
-    pub chamber_extrema: (PerChamber<f64>, PerChamber<f64>),
+    /// by the rows, and caught here ([`crate::hydraulics::Extrema`]); each peak's time
+    /// and how long after the chamber's last moment in its cavitation band it came.
+    pub chamber_extrema: ChamberExtrema,
 }
 
 /// The first physical limit or law a row breaks: a chamber's absolute pressure more than

@@ -30,7 +30,7 @@ use super::run::{
 use super::table_load::TableLoad;
 use crate::hydraulics::{
     Circuit, CircuitOutput, DenseStep, Mode, OdeSystem, RotorDynamics, Stats, Workspace,
-    chamber_extrema, difference_jacobian,
+    chamber_extrema, difference_jacobian, watch_chambers,
 };
 
 /// Index of the swing angle θ in the stand-alone state.
@@ -172,7 +172,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
     let mut stats = Stats::default();
     let mut h = setup.initial_step;
     let mut ws = Workspace::new(sys.dim());
-    ws.watch(circuit.layout.chambers.values().copied().collect(), &y);
+    watch_chambers(&mut ws, &circuit, 0.0, &y);
     let mut rows = Rows {
         samples: vec![sample(&sys, 0.0, &y, mode)],
         events: Vec::new(),

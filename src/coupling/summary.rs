@@ -155,6 +155,25 @@ pub struct IntegratorReport {
     pub stats: Stats,
 }
 
+/// How soon after a chamber was last in its cavitation band its peak counts as made by
+/// the cavity's collapse (s): in the reference's high → middle switch a2's peak came
+/// 2.3 ms after a2 left the band (the cam swinging back through 1.3° at −550 °/s); this
+/// is twice that.
+pub const CAVITY_COLLAPSE_WINDOW_S: f64 = 5e-3;
+
+/// A chamber's peak made by the collapse of its cavity ([`Summary::cavity_collapse_peaks`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CavityCollapsePeak {
+    /// The chamber (`a1`, `a2`, `b1`, `b2`).
+    pub chamber: &'static str,
+    /// Its peak (MPa gauge).
+    pub pressure_mpa_g: f64,
+    /// When (s, at the end of an integrator step).
+    pub t_s: f64,
+    /// How long after the chamber was last in its cavitation band (s).
+    pub after_cavity_s: f64,
+}
+
 /// The summary JSON.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
@@ -177,6 +196,11 @@ pub struct Summary {
     pub peak_pressure_mpa_g: f64,
     /// Highest pressure of each chamber, keyed by chamber (MPa gauge).
     pub peak_chamber_pressures_mpa_g: ChamberPressures,
+    /// The chambers whose peak came within [`CAVITY_COLLAPSE_WINDOW_S`] after the
+    /// chamber was last in its cavitation band: the rotor's impact on the oil as a
+    /// cavity closes, whose height is not converged in the coupling step
+    /// (docs/model.md, *Known numerical error*).
+    pub cavity_collapse_peaks: Vec<CavityCollapsePeak>,
     /// Lowest chamber pressure (MPa gauge).
     pub min_pressure_mpa_g: f64,
     /// Time with a chamber in the cavitation band (s, on the output grid).
@@ -281,9 +305,19 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
     }
     // The integrator's step ends catch what the rows only sample (a pulse shorter than
     // the output step); the rows count too, for a dense-output row between two ends.
-    let (step_max, step_min) = &out.chamber_extrema;
-    let mut peaks = step_max.0;
-    let mut min_p = step_min.values().copied().fold(f64::INFINITY, f64::min);
+    let x = &out.chamber_extrema;
+    let mut peaks = x.max.0;
+    let mut min_p = x.min.values().copied().fold(f64::INFINITY, f64::min);
+    let cavity_collapse_peaks = Chamber::ALL
+        .iter()
+        .filter(|&&c| x.max_after_cavity[c] <= CAVITY_COLLAPSE_WINDOW_S)
+        .map(|&c| CavityCollapsePeak {
+            chamber: c.name(),
+            pressure_mpa_g: mpa(x.max[c]),
+            t_s: x.t_max[c],
+            after_cavity_s: x.max_after_cavity[c],
+        })
+        .collect();
     let mut cav = 0.0;
     for w in s.windows(2) {
         for (c, &p) in w[1].chambers.iter() {
@@ -320,6 +354,7 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
             b1: mpa(peaks[Chamber::B1.index()]),
             b2: mpa(peaks[Chamber::B2.index()]),
         },
+        cavity_collapse_peaks,
         min_pressure_mpa_g: mpa(min_p),
         cavitation_s: grid_time(cav, setup.output_step),
         check_valve_closures: closures,

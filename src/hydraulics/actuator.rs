@@ -137,7 +137,7 @@ impl Actuator {
         let mut y = DVector::zeros(n);
         circuit.initial_state(mode, y.as_mut_slice());
         let mut ws = Workspace::new(circuit.layout.end);
-        ws.watch(circuit.layout.chambers.values().copied().collect(), &y);
+        watch_chambers(&mut ws, &circuit, 0.0, &y);
         Actuator {
             circuit,
             y,
@@ -171,7 +171,7 @@ impl Actuator {
 
     /// The highest and the lowest pressure of each chamber so far (Pa gauge): at the
     /// start and at the end of every accepted integrator step ([`Workspace::watch`]).
-    pub fn chamber_extrema(&self) -> (PerChamber<f64>, PerChamber<f64>) {
+    pub fn chamber_extrema(&self) -> ChamberExtrema {
         chamber_extrema(self.ws.extrema())
     }
 
@@ -296,14 +296,43 @@ impl Actuator {
     }
 }
 
-/// The chambers' extremes of a workspace watching the chambers in [`super::Chamber`] order
-/// (`(max, min)`, Pa gauge; ∓∞ without a watch).
-pub fn chamber_extrema(x: Option<&Extrema>) -> (PerChamber<f64>, PerChamber<f64>) {
+/// Makes `ws` watch the circuit's chambers (in [`super::Chamber`] order) from `y` at
+/// `t` on, each peak timed from the chamber's last pressure in the cavitation band
+/// ([`Circuit::p_vapour`] + `cavitation_band_pa`): [`chamber_extrema`] reads them.
+pub fn watch_chambers(ws: &mut Workspace, circuit: &Circuit, t: f64, y: &DVector<f64>) {
+    let floor = circuit.p_vapour + circuit.params.cavitation_band_pa;
+    ws.watch(
+        circuit.layout.chambers.values().copied().collect(),
+        floor,
+        t,
+        y,
+    );
+}
+
+/// The extremes of each chamber's pressure at the end of every accepted step
+/// ([`watch_chambers`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamberExtrema {
+    /// Highest pressure (Pa gauge; −∞ without a watch).
+    pub max: PerChamber<f64>,
+    /// When it was reached (s; NaN without a watch).
+    pub t_max: PerChamber<f64>,
+    /// How long before its peak the chamber was last in its cavitation band (s; +∞ when
+    /// it had not been).
+    pub max_after_cavity: PerChamber<f64>,
+    /// Lowest pressure (Pa gauge; +∞ without a watch).
+    pub min: PerChamber<f64>,
+}
+
+/// The chambers' extremes of a workspace watching them ([`watch_chambers`]).
+pub fn chamber_extrema(x: Option<&Extrema>) -> ChamberExtrema {
     let of = |v: Option<&Vec<f64>>, none: f64| {
         PerChamber::from_fn(|c| v.and_then(|v| v.get(c.index())).copied().unwrap_or(none))
     };
-    (
-        of(x.map(|x| &x.max), f64::NEG_INFINITY),
-        of(x.map(|x| &x.min), f64::INFINITY),
-    )
+    ChamberExtrema {
+        max: of(x.map(|x| &x.max), f64::NEG_INFINITY),
+        t_max: of(x.map(|x| &x.t_max), f64::NAN),
+        max_after_cavity: of(x.map(|x| &x.max_after_floor), f64::INFINITY),
+        min: of(x.map(|x| &x.min), f64::INFINITY),
+    }
 }

@@ -313,7 +313,7 @@ pub fn advance<S: OdeSystem>(
         }
         y.copy_from(&b.d[0]);
         if let Some(x) = extrema.as_mut() {
-            x.observe(y.as_slice());
+            x.observe(t_new, y.as_slice());
         }
         let t_start = t;
         t = t_new;

@@ -126,7 +126,7 @@ pub const LPM_PER_M3_S: f64 = 60_000.0;
 /// (100 Pa) saved 33 % of the steps but under-resolved the pressure ringing in a2 at
 /// the high → middle switch's rebound: its peak came out 0.649 MPa, twice the converged
 /// 0.31 MPa (peaks on the output rows then; taken at every integrator step since, they
-/// show that pulse, a2's collapsing cavity, to be a coupling-step figure:
+/// show that pulse, a2's collapsing cavity, not to converge in the coupling step:
 /// docs/model.md, *Known numerical error*).
 pub const PRESSURE_SCALE_PA: f64 = 3e5;
 /// Typical magnitude of a conduit flow state for the error norm (m³/s).

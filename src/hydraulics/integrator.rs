@@ -210,11 +210,12 @@ impl Workspace {
     }
 
     /// Watches the state components `indices` from now on: their largest and smallest
-    /// value at the end of every accepted step, and in `y` itself (the state the next
-    /// advance starts from), are in [`Self::extrema`].
-    pub fn watch(&mut self, indices: Vec<usize>, y: &DVector<f64>) {
-        let mut x = Extrema::new(indices);
-        x.observe(y.as_slice());
+    /// value at the end of every accepted step, and in `y` itself (the state at `t` the
+    /// next advance starts from), are in [`Self::extrema`], each maximum timed from the
+    /// component's last value at or below `floor` ([`Extrema`]).
+    pub fn watch(&mut self, indices: Vec<usize>, floor: f64, t: f64, y: &DVector<f64>) {
+        let mut x = Extrema::new(indices, floor);
+        x.observe(t, y.as_slice());
         self.extrema = Some(x);
     }
 
@@ -596,15 +597,15 @@ impl Dirk {
                         w.y0.copy_from(y);
                     }
                     y.copy_from(&w.y1);
-                    if let Some(x) = w.extrema.as_mut() {
-                        x.observe(y.as_slice());
-                    }
                     let k_last = &w.ks[tab.b.len() - 1];
                     match w.last_k.as_mut() {
                         Some(f) => f.copy_from(k_last),
                         None => w.last_k = Some(k_last.clone()),
                     }
                     t = if last { t_end } else { t + step };
+                    if let Some(x) = w.extrema.as_mut() {
+                        x.observe(t, y.as_slice());
+                    }
                     stats.steps += 1;
                     let fac = if err > 0.0 {
                         (SAFETY * err.powf(expo)).clamp(MIN_FACTOR, MAX_FACTOR)
@@ -719,7 +720,7 @@ mod tests {
                 let mut y = DVector::from_vec(vec![1.0, 0.0]);
                 let (mut h, mut st, mut w) = (1e-3, Stats::default(), Workspace::new(2));
                 if watch {
-                    w.watch(vec![0, 1], &y);
+                    w.watch(vec![0, 1], f64::NEG_INFINITY, 0.0, &y);
                 }
                 s.advance_with(&Osc, 0.0, &mut y, 10.0, &mut h, &mut st, &mut w)
                     .unwrap();

@@ -33,7 +33,8 @@ mod rotor_dynamics;
 mod valve;
 
 pub use actuator::{
-    Actuator, STALL_CHUNK_S, STALL_MAX_S, STALL_TOLERANCE, Stalled, chamber_extrema, stalled,
+    Actuator, ChamberExtrema, STALL_CHUNK_S, STALL_MAX_S, STALL_TOLERANCE, Stalled,
+    chamber_extrema, stalled, watch_chambers,
 };
 pub use check_valve::{PilotCheckValve, smoothstep};
 pub use circuit::{

@@ -166,31 +166,54 @@ pub enum IntegratorError {
 /// it (the chamber pressures' peaks, [`crate::coupling::RunOutput::chamber_extrema`]).
 /// The end of a step, not the interpolant between ends: a peak between two step ends
 /// is within the step's error tolerance of the larger end where the steps resolve it.
+/// With a floor, each maximum also keeps how long before it the component was last at
+/// or below the floor (the chambers: their cavitation band, so that a peak made by a
+/// cavity's collapse is told apart).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Extrema {
     indices: Vec<usize>,
+    floor: f64,
     /// Largest value of each watched component (in the order given), −∞ before any.
     pub max: Vec<f64>,
     /// Smallest value of each watched component, +∞ before any.
     pub min: Vec<f64>,
+    /// When each component reached its largest value (s).
+    pub t_max: Vec<f64>,
+    /// How long before its largest value each component was last at or below the floor
+    /// (s); +∞ when it had not been.
+    pub max_after_floor: Vec<f64>,
+    /// When each component was last at or below the floor (s), −∞ before.
+    t_floor: Vec<f64>,
 }
 
 impl Extrema {
-    /// Watches the components `indices`.
-    pub fn new(indices: Vec<usize>) -> Self {
+    /// Watches the components `indices`, each maximum timed from the component's last
+    /// value at or below `floor` (−∞: no floor).
+    pub fn new(indices: Vec<usize>, floor: f64) -> Self {
         let n = indices.len();
         Self {
             indices,
+            floor,
             max: vec![f64::NEG_INFINITY; n],
             min: vec![f64::INFINITY; n],
+            t_max: vec![f64::NAN; n],
+            max_after_floor: vec![f64::INFINITY; n],
+            t_floor: vec![f64::NEG_INFINITY; n],
         }
     }
 
-    /// Takes the state `y` into the extremes.
-    pub fn observe(&mut self, y: &[f64]) {
+    /// Takes the state `y` at time `t` into the extremes.
+    pub fn observe(&mut self, t: f64, y: &[f64]) {
         for (k, &i) in self.indices.iter().enumerate() {
             let v = y[i];
-            self.max[k] = self.max[k].max(v);
+            if v <= self.floor {
+                self.t_floor[k] = t;
+            }
+            if v > self.max[k] {
+                self.max[k] = v;
+                self.t_max[k] = t;
+                self.max_after_floor[k] = t - self.t_floor[k];
+            }
             self.min[k] = self.min[k].min(v);
         }
     }
@@ -271,5 +294,29 @@ pub(super) mod problems {
         fn jacobian(&self, _t: f64, _y: &DVector<f64>, j: &mut DMatrix<f64>) {
             j.copy_from(&DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Extrema;
+
+    #[test]
+    fn a_maximum_is_timed_from_the_last_value_at_or_below_the_floor() {
+        // Component 0 dips to the floor at t = 1 and 2 and peaks at 2.5 (0.5 s after its
+        // last dip); component 1 never reaches the floor.
+        let mut x = Extrema::new(vec![0, 1], 0.0);
+        for (t, y0, y1) in [
+            (0.0, 1.0, 5.0),
+            (1.0, 0.0, 6.0),
+            (2.0, -0.5, 4.0),
+            (2.5, 3.0, 7.0),
+            (3.0, 2.0, 1.0),
+        ] {
+            x.observe(t, &[y0, y1]);
+        }
+        assert_eq!((x.max, x.min), (vec![3.0, 7.0], vec![-0.5, 1.0]));
+        assert_eq!(x.t_max, vec![2.5, 2.5]);
+        assert_eq!(x.max_after_floor, vec![0.5, f64::INFINITY]);
     }
 }

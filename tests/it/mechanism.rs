@@ -4,7 +4,7 @@
 
 use std::sync::OnceLock;
 
-use vvl::coupling::{RunOutput, Summary};
+use vvl::coupling::{CAVITY_COLLAPSE_WINDOW_S, RunOutput, Summary};
 use vvl::geometry::Vec2;
 use vvl::mechanism::{Mechanism, MechanismSetup, Pair};
 use vvl::record::run_csv;
@@ -303,51 +303,78 @@ fn coupled_response_converges_in_the_mechanical_step() {
     assert!((r1 - r2).abs() <= 0.02 * r2, "{r1} vs {r2}");
 }
 
-/// The chambers' peak pressures (the highest at the end of any integrator step) with
-/// the contact load, through the high → middle switch (the reference to 2.7 s). a1, b1
-/// and b2 converge in the tolerance: at the scene's rtol 1e-4 and at 3e-5 within 3 % of
-/// 1e-5. a2 does not, and not in the tolerance: a valve event carries the cam forward
-/// while a2 cavitates, the cam swings back, and the collapse of a2's cavity at 2.61 s
-/// is a pulse about 0.2 ms wide; the hydraulics sees the rotor's speed frozen over each coupling step, so the pulse is a
-/// coupling-step figure (measured 2026-12-20: 0.87 MPa at the scene's 5e-5 s and rtol
-/// 1e-4, 1.95 at rtol 1e-5; 0.54 at 2.5e-5 s and 0.64 at 1.25e-5 s, either rtol).
-/// Asked: the two finer steps within 20 % of each other, and the scene's setting above
-/// the finer step's but by less than 1.6 times — an over-estimate, bounded
-/// (docs/outputs.md).
+/// The chambers' peak pressures (the highest at the end of any integrator step) through
+/// the high → middle switch (the reference to 2.7 s). a1, b1 and b2 converge: with the
+/// contact load at the scene's rtol 1e-4 within 3 % of 1e-5, and at the scene's step
+/// within 3 % of 1.25e-5 s. a2's peak is a cavity's collapse: a valve event carries the
+/// cam forward while a2 cavitates, the cam swings back, and when a2's cavity closes at
+/// 2.610 s the rotor strikes the oil, a pulse about 0.2 ms wide. The summary flags it
+/// (`cavity_collapse_peaks`, 2.3 ms after a2 left its cavitation band). With the
+/// contact load its height is not converged in the coupling step: the hydraulics sees
+/// the rotor's speed frozen over each step (measured 2026-12-21, MPa: 0.87 at the
+/// scene's 5e-5 s and 1.95 at rtol 1e-5; 0.54 at 2.5e-5 s, 0.64 at 1.25e-5 s, 0.58 at
+/// 1e-5 s, 0.49 at 6.25e-6 s, 0.39 at 3.1e-6 s, 0.32 at 1.6e-6 s). Asked: the scene's
+/// figure above the two finer steps' (an over-estimate, docs/outputs.md). With the table
+/// load (the rotor inside the integrator, no coupling step) the same pulse converges in
+/// the tolerance: 0.661 MPa at rtol 1e-4, 1e-5 and 1e-6; asked within 1 % of 1e-6.
 #[test]
-fn the_chambers_peak_pressures_converge_in_the_tolerance_and_a_cavity_collapse_in_the_step() {
-    let peaks = |sets: &[&str]| {
+fn the_chambers_peaks_converge_and_a_cavity_collapse_is_flagged() {
+    let run = |sets: &[&str]| {
         let mut all = vec!["sim.t_end_s=2.7".to_string()];
         all.extend(sets.iter().map(|s| s.to_string()));
-        let p = reference_summary(&all).peak_chamber_pressures_mpa_g;
+        let s = reference_summary(&all);
+        let p = s.peak_chamber_pressures_mpa_g;
+        let flagged: Vec<_> = s.cavity_collapse_peaks.iter().map(|c| c.chamber).collect();
+        assert_eq!(flagged, ["a2"], "{sets:?}: {:?}", s.cavity_collapse_peaks);
+        let c = &s.cavity_collapse_peaks[0];
+        assert!(
+            (2.605..2.615).contains(&c.t_s)
+                && c.after_cavity_s > 0.0
+                && c.after_cavity_s <= CAVITY_COLLAPSE_WINDOW_S
+                && c.pressure_mpa_g == p.a2,
+            "{sets:?}: {c:?}"
+        );
         [("a1", p.a1), ("a2", p.a2), ("b1", p.b1), ("b2", p.b2)]
     };
-    let scene = peaks(&[]);
-    let (mid, fine) = (peaks(&["sim.rtol=3e-5"]), peaks(&["sim.rtol=1e-5"]));
-    let half = peaks(&["mechanism.step_s=2.5e-5"]);
-    let quarter = peaks(&["mechanism.step_s=1.25e-5"]);
+    let scene = run(&[]);
+    let tight = run(&["sim.rtol=1e-5"]);
+    let half = run(&["mechanism.step_s=2.5e-5"]);
+    let quarter = run(&["mechanism.step_s=1.25e-5"]);
     eprintln!(
-        "peak chamber pressures (MPa) at rtol 1e-4: {scene:?}, 3e-5: {mid:?}, 1e-5: {fine:?}; \
-         at 2.5e-5 s: {half:?}, 1.25e-5 s: {quarter:?}"
+        "peak chamber pressures (MPa): {scene:?} at the scene's setting, {tight:?} at rtol 1e-5; \
+         {half:?} at 2.5e-5 s, {quarter:?} at 1.25e-5 s"
     );
-    for (rtol, peaks) in [("1e-4", &scene), ("3e-5", &mid)] {
-        for ((name, a), (_, b)) in peaks.iter().zip(&fine) {
+    for (what, other) in [("rtol 1e-5", &tight), ("1.25e-5 s", &quarter)] {
+        for ((name, a), (_, b)) in scene.iter().zip(other) {
             if *name != "a2" {
                 assert!(
                     (a - b).abs() <= 0.03 * b,
-                    "{name}: {a} MPa at rtol {rtol}, {b} at 1e-5"
+                    "{name}: {a} MPa at the scene's setting, {b} at {what}"
                 );
             }
         }
     }
-    let (a2, a2_half, a2_quarter) = (scene[1].1, half[1].1, quarter[1].1);
+    let a2 = scene[1].1;
     assert!(
-        (a2_half - a2_quarter).abs() <= 0.2 * a2_quarter,
-        "a2's cavity-collapse pulse: {a2_half} MPa at 2.5e-5 s, {a2_quarter} at 1.25e-5 s"
+        a2 > half[1].1 && a2 > quarter[1].1,
+        "a2's cavity-collapse pulse: {a2} MPa at the scene's step, {} at 2.5e-5 s, {} at 1.25e-5 s",
+        half[1].1,
+        quarter[1].1
     );
+    let table = |rtol: &str| {
+        let s = reference_summary(&[
+            "sim.t_end_s=2.7".into(),
+            "load.model=\"table\"".into(),
+            format!("sim.rtol={rtol}"),
+        ]);
+        let c: Vec<_> = s.cavity_collapse_peaks.iter().map(|c| c.chamber).collect();
+        assert_eq!(c, ["a2"], "table load at rtol {rtol}");
+        s.peak_chamber_pressures_mpa_g.a2
+    };
+    let (loose, fine) = (table("1e-4"), table("1e-6"));
     assert!(
-        a2 >= a2_quarter && a2 <= 1.6 * a2_quarter,
-        "a2's cavity-collapse pulse: {a2} MPa at the scene's step, {a2_quarter} at 1.25e-5 s"
+        (loose - fine).abs() <= 0.01 * fine,
+        "table load: a2's pulse {loose} MPa at rtol 1e-4, {fine} at 1e-6"
     );
 }
 
