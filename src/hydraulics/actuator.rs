@@ -11,8 +11,12 @@
 //! rotor's motion, for a coupling that treats the hydraulic stiffness and damping
 //! implicitly: with `J = ∂f/∂y` of the circuit, one implicit Euler step gives the state's
 //! response `δy = (I − dt·J)⁻¹ dt·(∂f/∂p) δp` to a change `δp` of θ or θ', and
-//! `∂T/∂p = (T(y + δy, p + δp) − T(y, p))/δp` — exact in the limit of pressure dynamics
-//! fast against `dt` (the stiff case the implicit coupling is for) and in the slow limit.
+//! `∂T/∂p = ∂T/∂y·δy/δp` — exact in the limit of pressure dynamics fast against `dt`
+//! (the stiff case the implicit coupling is for) and in the slow limit. The drive torque
+//! is linear in the chamber pressures (`K_T·Δp`), so with the adjoint
+//! `w = (I − dt·J)⁻ᵀ·∂T/∂y`, solved once per factorisation,
+//! `∂T/∂p = dt·w·(f(y, p + δp) − f(y, p))/δp`: two circuit evaluations and two dot
+//! products per step.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -116,15 +120,15 @@ pub struct Actuator {
     ws: Workspace,
     h: f64,
     spool_target: f64,
-    /// LU of `I − dt·J` for [`Actuator::sensitivity`], with the Jacobian generation and
-    /// `dt` it was made for.
-    sens_lu: Option<(u64, f64, DenseLu)>,
+    /// The adjoint `w = (I − dt·J)⁻ᵀ·∂T/∂y` for [`Actuator::sensitivity`] (None when
+    /// that matrix is singular), with the Jacobian generation and `dt` it was made for.
+    sens_adjoint: Option<(u64, f64, Option<DVector<f64>>)>,
     /// `f(y)` and the drive torque at the end of the last [`Actuator::advance`], with the
     /// rotor's `(θ, θ')` they were evaluated at: [`Actuator::sensitivity`] at the same
     /// point reuses them instead of evaluating the circuit twice more.
     end_eval: Option<(f64, f64, DVector<f64>, f64)>,
-    /// Scratch vectors of [`Actuator::sensitivity`].
-    scratch: [DVector<f64>; 2],
+    /// Scratch vector of [`Actuator::sensitivity`].
+    scratch: DVector<f64>,
     /// Integrator statistics so far.
     pub stats: Stats,
 }
@@ -145,9 +149,9 @@ impl Actuator {
             ws,
             h: initial_step,
             spool_target: mode.spool(),
-            sens_lu: None,
+            sens_adjoint: None,
             end_eval: None,
-            scratch: [DVector::zeros(n), DVector::zeros(n)],
+            scratch: DVector::zeros(n),
             stats: Stats::default(),
         }
     }
@@ -177,8 +181,8 @@ impl Actuator {
 
     /// The drive torque's sensitivities `(∂T/∂θ, ∂T/∂θ')` at the end of a step of length
     /// `dt` (module docs), at the current state with the rotor at `theta`, `omega`. Uses
-    /// the integrator's last Jacobian when it is valid (and keeps the LU of `I − dt·J`
-    /// while that Jacobian is kept), else a difference one.
+    /// the integrator's last Jacobian when it is valid (and keeps the adjoint of
+    /// `I − dt·J` while that Jacobian is kept), else a difference one.
     pub fn sensitivity(&mut self, t: f64, dt: f64, theta: f64, omega: f64) -> (f64, f64) {
         let n = self.circuit.layout.end;
         // f(y) and T(y) at (θ, θ'): the end of the last advance when it was made there.
@@ -199,8 +203,8 @@ impl Actuator {
                 (f0, t0)
             }
         };
-        // The LU of I − dt·J is reused while the integrator keeps its Jacobian.
-        let cached = match (self.ws.jacobian(), &self.sens_lu) {
+        // The adjoint of I − dt·J is reused while the integrator keeps its Jacobian.
+        let cached = match (self.ws.jacobian(), &self.sens_adjoint) {
             (Some((_, g)), Some((cg, cdt, _))) => *cg == g && *cdt == dt,
             _ => false,
         };
@@ -220,29 +224,23 @@ impl Actuator {
                     (DenseLu::shifted(1.0, -dt, &m), u64::MAX)
                 }
             };
-            self.sens_lu = Some((generation, dt, lu));
+            // ∂T/∂y: the drive torque is K_T·((a1 − b1) + (a2 − b2)).
+            let k_t = self.circuit.params.rotor.k_t();
+            let mut w = DVector::zeros(n);
+            let [a1, a2, b1, b2] = self.circuit.layout.chambers.0;
+            (w[a1], w[a2], w[b1], w[b2]) = (k_t, k_t, -k_t, -k_t);
+            let w = lu.solve_transpose_mut(&mut w).then_some(w);
+            self.sens_adjoint = Some((generation, dt, w));
         }
-        let result = if let Some((_, _, lu)) = &self.sens_lu {
-            let [fp, y1] = &mut self.scratch;
+        let result = if let Some((_, _, Some(w))) = &self.sens_adjoint {
+            let fp = &mut self.scratch;
             let circuit = &self.circuit;
             let (y, spool) = (&self.y, self.spool_target);
             let mut d = |theta_p: f64, omega_p: f64, delta: f64| -> f64 {
                 circuit.eval(theta_p, omega_p, y.as_slice(), spool, fp.as_mut_slice());
-                // δy = (I − dt·J)⁻¹ dt·(f(y, p + δp) − f(y, p)).
-                for k in 0..n {
-                    fp[k] = (fp[k] - f0[k]) * dt;
-                }
-                if !lu.solve_mut(fp) {
-                    return 0.0;
-                }
-                for k in 0..n {
-                    y1[k] = y[k] + fp[k];
-                }
-                // The drive torque depends on the chamber pressures alone (K_T·Δp): no
-                // need to evaluate the rest of the circuit at y + δy.
-                let [a1, a2, b1, b2] = circuit.layout.chambers.map(|i| y1[i]).0;
-                let t1 = circuit.params.rotor.drive_torque(a1, a2, b1, b2);
-                (t1 - t0) / delta
+                // δT = ∂T/∂y·(I − dt·J)⁻¹·dt·(f(y, p + δp) − f(y, p)) = dt·w·Δf.
+                let s: f64 = (0..n).map(|k| w[k] * (fp[k] - f0[k])).sum();
+                dt * s / delta
             };
             const D_THETA: f64 = 1e-6;
             const D_OMEGA: f64 = 1e-4;

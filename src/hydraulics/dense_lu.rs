@@ -157,6 +157,32 @@ impl DenseLu {
         }
         true
     }
+
+    /// Solves `Mᵀ x = b` in place (the adjoint: `gᵀM⁻¹v = xᵀv` for every `v` with one
+    /// solve for `g`); false when `M` is singular. `Mᵀ = Uᵀ·Lᵀ·P`: forward substitution
+    /// with `Uᵀ`, back substitution with the unit `Lᵀ`, then the row swaps undone in
+    /// reverse order. Over the whole matrix: the trailing block's stored entries are the
+    /// full elimination's (module docs), and the adjoint is solved once per
+    /// factorisation, so there is no shortcut to take.
+    pub fn solve_transpose_mut(&self, b: &mut DVector<f64>) -> bool {
+        if !self.invertible || b.len() != self.n {
+            return false;
+        }
+        let n = self.n;
+        let (lu, x) = (&self.lu, b.as_mut_slice());
+        for i in 0..n {
+            let s: f64 = (0..i).map(|k| lu[k * n + i] * x[k]).sum();
+            x[i] = (x[i] - s) / lu[i * n + i];
+        }
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|k| lu[k * n + i] * x[k]).sum();
+            x[i] -= s;
+        }
+        for (k, &p) in self.swaps.iter().enumerate().take(self.m).rev() {
+            x.swap(k, p);
+        }
+        true
+    }
 }
 
 #[cfg(test)]
@@ -282,5 +308,35 @@ mod tests {
         let j = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
         let mut b = DVector::from_vec(vec![1.0, 1.0]);
         assert!(!DenseLu::shifted(0.0, 1.0, &j).solve_mut(&mut b));
+    }
+
+    #[test]
+    fn the_transposed_solve_solves_the_transposed_system() {
+        // With and without the trailing block (its entries are the full elimination's).
+        for (n, q, seed) in [(16, 4, 12), (14, 0, 13), (5, 1, 14), (1, 0, 15)] {
+            let j = if q > 0 {
+                with_quadratures(n, q, seed, 1e-3)
+            } else {
+                matrix(n, seed)
+            };
+            let c = 2.5e-5;
+            let m = DMatrix::identity(n, n) - &j * c;
+            let b = DVector::from_fn(n, |i, _| (0.3 * i as f64 + 0.2).cos());
+            let lu = DenseLu::shifted(1.0, -c, &j);
+            assert_eq!(lu.m, n - q);
+            let mut x = b.clone();
+            assert!(lu.solve_transpose_mut(&mut x));
+            let r = m.transpose() * &x - &b;
+            assert!(r.amax() <= 1e-12 * b.amax(), "n {n}: residual {}", r.amax());
+            // The adjoint identity gᵀ(M⁻¹v) = (M⁻ᵀg)ᵀv.
+            let v = DVector::from_fn(n, |i, _| (1.1 * i as f64).sin());
+            let mut mv = v.clone();
+            assert!(lu.solve_mut(&mut mv));
+            let (left, right) = (b.dot(&mv), x.dot(&v));
+            assert!(
+                (left - right).abs() <= 1e-12 * left.abs().max(1.0),
+                "n {n}: {left} vs {right}"
+            );
+        }
     }
 }
