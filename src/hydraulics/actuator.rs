@@ -123,10 +123,10 @@ pub struct Actuator {
     /// The adjoint `w = (I − dt·J)⁻ᵀ·∂T/∂y` for [`Actuator::sensitivity`] (None when
     /// that matrix is singular), with the Jacobian generation and `dt` it was made for.
     sens_adjoint: Option<(u64, f64, Option<DVector<f64>>)>,
-    /// `f(y)` and the drive torque at the end of the last [`Actuator::advance`], with the
-    /// rotor's `(θ, θ')` they were evaluated at: [`Actuator::sensitivity`] at the same
-    /// point reuses them instead of evaluating the circuit twice more.
-    end_eval: Option<(f64, f64, DVector<f64>, f64)>,
+    /// `f(y)` at the end of the last [`Actuator::advance`], with the rotor's `(θ, θ')` it
+    /// was evaluated at: [`Actuator::sensitivity`] at the same point reuses it instead of
+    /// evaluating the circuit once more.
+    end_eval: Option<(f64, f64, DVector<f64>)>,
     /// Scratch vector of [`Actuator::sensitivity`].
     scratch: DVector<f64>,
     /// Integrator statistics so far.
@@ -185,22 +185,19 @@ impl Actuator {
     /// `I − dt·J` while that Jacobian is kept), else a difference one.
     pub fn sensitivity(&mut self, t: f64, dt: f64, theta: f64, omega: f64) -> (f64, f64) {
         let n = self.circuit.layout.end;
-        // f(y) and T(y) at (θ, θ'): the end of the last advance when it was made there.
-        let (f0, t0) = match self.end_eval.take() {
-            Some((th, om, f0, t0)) if th == theta && om == omega => (f0, t0),
+        // f(y) at (θ, θ'): the end of the last advance when it was made there.
+        let f0 = match self.end_eval.take() {
+            Some((th, om, f0)) if th == theta && om == omega => f0,
             _ => {
                 let mut f0 = DVector::zeros(n);
-                let t0 = self
-                    .circuit
-                    .eval(
-                        theta,
-                        omega,
-                        self.y.as_slice(),
-                        self.spool_target,
-                        f0.as_mut_slice(),
-                    )
-                    .drive_torque;
-                (f0, t0)
+                self.circuit.eval(
+                    theta,
+                    omega,
+                    self.y.as_slice(),
+                    self.spool_target,
+                    f0.as_mut_slice(),
+                );
+                f0
             }
         };
         // The adjoint of I − dt·J is reused while the integrator keeps its Jacobian.
@@ -250,7 +247,7 @@ impl Actuator {
         } else {
             (0.0, 0.0)
         };
-        self.end_eval = Some((theta, omega, f0, t0));
+        self.end_eval = Some((theta, omega, f0));
         result
     }
 
@@ -279,7 +276,7 @@ impl Actuator {
             &mut self.ws,
         )?;
         let mut dy = match self.end_eval.take() {
-            Some((_, _, v, _)) => v,
+            Some((_, _, v)) => v,
             None => DVector::zeros(self.y.len()),
         };
         let out = self.circuit.eval(
@@ -289,7 +286,7 @@ impl Actuator {
             self.spool_target,
             dy.as_mut_slice(),
         );
-        self.end_eval = Some((theta, omega, dy, out.drive_torque));
+        self.end_eval = Some((theta, omega, dy));
         Ok(out)
     }
 }
