@@ -342,12 +342,7 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
         super::nz(s.cavitation_s, 4),
         s.check_valve_closures
     )?;
-    // Which figure of the pulse to trust: docs/model.md, *Known numerical error*.
-    let caveat = if s.mechanism.is_some() {
-        "its height not converged in mechanism.step_s"
-    } else {
-        "converged in sim.rtol; the model does not track the cavity's volume"
-    };
+    let caveat = s.cavity_collapse_caveat();
     for c in &s.cavity_collapse_peaks {
         writeln!(
             o,

@@ -227,6 +227,19 @@ pub struct Summary {
     pub events: Vec<Event>,
 }
 
+impl Summary {
+    /// Which of a cavity-collapse peak's figures to trust (docs/model.md, *Known
+    /// numerical error*): with the contact load its height is the coupling step's, with
+    /// the table load it converges in the tolerance.
+    pub fn cavity_collapse_caveat(&self) -> &'static str {
+        if self.mechanism.is_some() {
+            "its height not converged in mechanism.step_s"
+        } else {
+            "converged in sim.rtol; the model does not track the cavity's volume"
+        }
+    }
+}
+
 /// One value per actuator chamber (MPa gauge): a1, a2 on the A side of the two vanes,
 /// b1, b2 on the B side.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

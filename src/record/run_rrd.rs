@@ -100,6 +100,32 @@ pub fn record_run(
         )?;
         rec.log_static("profile_check", &rerun::TextDocument::new(text))?;
     }
+    // A chamber's peak made by its cavity's collapse is marked on the events log at its
+    // moment (between two rows: its step is the row after it), with what the text
+    // summary says of it; not before the recording starts, as the other events.
+    for c in summary
+        .cavity_collapse_peaks
+        .iter()
+        .filter(|c| c.t_s >= rows.from_s)
+    {
+        let k = out.samples.partition_point(|x| x.t < c.t_s);
+        rec.set_duration_secs(super::recording::SIM_TIME, c.t_s);
+        rec.set_time_sequence(super::recording::STEP, k as i64);
+        rec.log(
+            "events",
+            &rerun::TextLog::new(format!(
+                "{:.4} s cavity_collapse_peak: {} {:.3} MPa gauge, {:.1} ms after its cavity, {} \
+                 (docs/model.md)",
+                c.t_s,
+                c.chamber,
+                c.pressure_mpa_g,
+                1e3 * c.after_cavity_s,
+                summary.cavity_collapse_caveat()
+            ))
+            .with_level(rerun::TextLogLevel::WARN),
+        )?;
+    }
+    rec.reset_time();
     if out.rows.is_empty() {
         super::table_rrd::record_table_run(rec, scene, out, rows)
     } else {

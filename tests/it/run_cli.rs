@@ -1223,3 +1223,43 @@ fn profile_keys_are_scene_keys_and_the_effective_scene_keeps_them() {
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("mechanism_sprag.json"), "{}", r.stderr);
 }
+
+#[test]
+fn a_peak_from_a_cavitys_collapse_is_flagged_in_the_json_the_text_and_the_recording() {
+    // The table load through the high → middle switch: a2's cavity closes at 2.61 s.
+    let dir = tempdir();
+    let rrd = dir.path().join("cavity.rrd");
+    let r = run_args(&["--json", "--set", "sim.t_end_s=2.7"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let s: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let peaks = s["cavity_collapse_peaks"].as_array().unwrap();
+    assert_eq!(peaks.len(), 1, "{peaks:?}");
+    let p = &peaks[0];
+    assert_eq!(p["chamber"], "a2");
+    assert_eq!(p["pressure_mpa_g"], s["peak_chamber_pressures_mpa_g"]["a2"]);
+    let t = p["t_s"].as_f64().unwrap();
+    assert!((2.605..2.615).contains(&t), "{p}");
+    let text = run_args(&["--rrd", rrd.to_str().unwrap(), "--set", "sim.t_end_s=2.7"]);
+    assert_eq!(text.code, 0, "{}", text.stderr);
+    let line = text
+        .stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("a2 peak"))
+        .unwrap_or_else(|| panic!("no cavity line: {}", text.stdout));
+    assert!(line.contains("cavity's collapse"), "{line}");
+    let Some(py) = rerun_python() else { return };
+    let dump = rrd_read(&py, &rrd, &["events"]);
+    let v = &dump["values"]["events"];
+    let texts = v["columns"]["TextLog:text"].as_array().unwrap();
+    let k = texts
+        .iter()
+        .position(|x| x[0].as_str().unwrap().contains("cavity_collapse_peak: a2"))
+        .unwrap_or_else(|| panic!("no cavity event: {texts:?}"));
+    // The only entry with a level (the others are plain), a warning.
+    assert_eq!(v["columns"]["TextLog:level"], serde_json::json!([["WARN"]]));
+    let at = v["time"]["sim_time"][k].as_f64().unwrap();
+    assert!((at - t).abs() < 1e-6, "logged at {at} s, the peak at {t} s");
+    // Its step is the row after it (rows every 0.25 ms).
+    let step = v["time"]["step"][k].as_i64().unwrap();
+    assert_eq!(step, (t / 2.5e-4).ceil() as i64, "{t} s");
+}
