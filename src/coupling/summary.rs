@@ -321,16 +321,6 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
     let x = &out.chamber_extrema;
     let mut peaks = x.max.0;
     let mut min_p = x.min.values().copied().fold(f64::INFINITY, f64::min);
-    let cavity_collapse_peaks = Chamber::ALL
-        .iter()
-        .filter(|&&c| x.max_after_cavity[c] <= CAVITY_COLLAPSE_WINDOW_S)
-        .map(|&c| CavityCollapsePeak {
-            chamber: c.name(),
-            pressure_mpa_g: mpa(x.max[c]),
-            t_s: x.t_max[c],
-            after_cavity_s: x.max_after_cavity[c],
-        })
-        .collect();
     let mut cav = 0.0;
     for w in s.windows(2) {
         for (c, &p) in w[1].chambers.iter() {
@@ -341,6 +331,18 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
             cav += w[1].t - w[0].t;
         }
     }
+    // The peak as reported (a row may top the step ends by the interpolant's error), its
+    // time and delay the step ends'.
+    let cavity_collapse_peaks = Chamber::ALL
+        .iter()
+        .filter(|&&c| x.max_after_cavity[c] <= CAVITY_COLLAPSE_WINDOW_S)
+        .map(|&c| CavityCollapsePeak {
+            chamber: c.name(),
+            pressure_mpa_g: mpa(peaks[c.index()]),
+            t_s: x.t_max[c],
+            after_cavity_s: x.max_after_cavity[c],
+        })
+        .collect();
     let closures = s
         .windows(2)
         .filter(|w| w[0].check_valve_open() && !w[1].check_valve_open())
