@@ -344,14 +344,7 @@ fn print_summary(o: &mut impl Write, s: &Summary, wall: Duration) -> std::io::Re
     )?;
     let caveat = s.cavity_collapse_caveat();
     for c in &s.cavity_collapse_peaks {
-        writeln!(
-            o,
-            "  {} peak {:.3} MPa gauge at {:.4} s, {:.1} ms after its cavity: a cavity's collapse, {caveat} (docs/model.md)",
-            c.chamber,
-            c.pressure_mpa_g,
-            c.t_s,
-            1e3 * c.after_cavity_s
-        )?;
+        writeln!(o, "  {}", c.describe(caveat))?;
     }
     writeln!(
         o,

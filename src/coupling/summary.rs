@@ -174,6 +174,20 @@ pub struct CavityCollapsePeak {
     pub after_cavity_s: f64,
 }
 
+impl CavityCollapsePeak {
+    /// What the text summary and the recording's events log say of it, with `caveat`
+    /// ([`Summary::cavity_collapse_caveat`]).
+    pub fn describe(&self, caveat: &str) -> String {
+        format!(
+            "{} peak {:.3} MPa gauge at {:.4} s, {:.1} ms after its cavity: a cavity's collapse, {caveat} (docs/model.md)",
+            self.chamber,
+            self.pressure_mpa_g,
+            self.t_s,
+            1e3 * self.after_cavity_s
+        )
+    }
+}
+
 /// The summary JSON.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {

@@ -221,11 +221,16 @@ impl Actuator {
                     (DenseLu::shifted(1.0, -dt, &m), u64::MAX)
                 }
             };
-            // ∂T/∂y: the drive torque is K_T·((a1 − b1) + (a2 − b2)).
-            let k_t = self.circuit.params.rotor.k_t();
+            // ∂T/∂y: the drive torque is linear in the chamber pressures, so its
+            // gradient is its value at each chamber's unit pressure (the rotor's formula,
+            // not a copy of it).
+            let rotor = &self.circuit.params.rotor;
             let mut w = DVector::zeros(n);
-            let [a1, a2, b1, b2] = self.circuit.layout.chambers.0;
-            (w[a1], w[a2], w[b1], w[b2]) = (k_t, k_t, -k_t, -k_t);
+            for (k, &i) in self.circuit.layout.chambers.0.iter().enumerate() {
+                let mut unit = [0.0; 4];
+                unit[k] = 1.0;
+                w[i] = rotor.drive_torque(unit[0], unit[1], unit[2], unit[3]);
+            }
             let w = lu.solve_transpose_mut(&mut w).then_some(w);
             self.sens_adjoint = Some((generation, dt, w));
         }

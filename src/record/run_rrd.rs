@@ -114,13 +114,9 @@ pub fn record_run(
         rec.log(
             "events",
             &rerun::TextLog::new(format!(
-                "{:.4} s cavity_collapse_peak: {} {:.3} MPa gauge, {:.1} ms after its cavity, {} \
-                 (docs/model.md)",
+                "{:.4} s cavity_collapse_peak: {}",
                 c.t_s,
-                c.chamber,
-                c.pressure_mpa_g,
-                1e3 * c.after_cavity_s,
-                summary.cavity_collapse_caveat()
+                c.describe(summary.cavity_collapse_caveat())
             ))
             .with_level(rerun::TextLogLevel::WARN),
         )?;
