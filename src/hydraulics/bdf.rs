@@ -17,7 +17,7 @@
 //! with `atol·scale_i + rtol·|y₁|` (`f64::INFINITY` scales leave quadratures out). A
 //! rejected step shrinks `h` by `max(0.2, s·err^{−1/(k+1)})`; after `k + 1` steps on one
 //! `h` the order moves to whichever of `k − 1, k, k + 1` allows the longest step (their
-//! errors from `∇ᵏy`, `d`, `∇ᵏ⁺²y`), and `h` grows by at most 10 — growth below
+//! errors from `∇ᵏy`, `d`, `∇ᵏ⁺²y`), and `h` grows by at most [`MAX_FACTOR`] = 2 — growth below
 //! [`MIN_GROWTH`] is not taken, so that the LU of `I − cJ` is kept. Changing `h`
 //! re-interpolates the differences (`D ← (R·U)ᵀ·D`). Newton: at most 4 iterations,
 //! stopped when `rate/(1 − rate)·‖Δd‖ < max(10ε/rtol, min(0.03, √rtol))`, given up when
@@ -74,8 +74,16 @@ pub const MAX_ORDER: usize = 5;
 const NEWTON_MAXITER: usize = 4;
 /// Smallest factor of a rejected step.
 const MIN_FACTOR: f64 = 0.2;
-/// Largest factor a step grows by.
-const MAX_FACTOR: f64 = 10.0;
+/// Largest factor a step grows by. scipy's BDF allows 10; 2 is diffsol's default
+/// (`maximum_timestep_growth`). An error estimate speaks for the step it was made on,
+/// and the table load's forcing (the valve events, sampled every few degrees of crank)
+/// has structure a step ten times longer jumps over unseen: with 10, in the middle
+/// lock's hold the method went to order 1 and 3–12 ms steps across the valve events,
+/// and the swing crept at the wrong speed. Measured on the table scene, 1 s, against
+/// scipy Radau at rtol 1e-9 (largest swing error, steps): rtol 1e-4 2.7e-2° → 9.6e-3°
+/// (7 623 → 7 989 steps), 1e-5 4.9e-3° → 1.6e-3° (16 972 → 16 661), 1e-6 3.7e-4° →
+/// 4.0e-5° (32 181 → 33 182), 1e-7 7.5e-5° → 8.9e-6° (58 772 → 61 533).
+pub const MAX_FACTOR: f64 = 2.0;
 /// Growth below this factor is not taken: the LU of `I − cJ` is kept.
 pub const MIN_GROWTH: f64 = 1.2;
 /// Klopfenstein–Shampine's κ of orders 0–5 (the NDF).

@@ -434,6 +434,33 @@ fn bdf_gives_the_dirk_methods_answer_and_is_cheaper_at_a_tight_tolerance() {
 }
 
 #[test]
+fn bdfs_swing_converges_with_its_tolerance_through_the_holds_valve_events() {
+    // BDF stepping freely (the dense output) over the first second of the table
+    // scene — the low → middle switch and the middle lock's hold, where the valve
+    // events' forcing comes every few milliseconds — against itself at rtol 1e-9
+    // (within 5e-7° of scipy Radau at 1e-9, measured). With a step growth of 10 per
+    // step the method went to order 1 and 3–12 ms steps across the valve events in the
+    // hold, and the swing there came out 3.7e-4° off at rtol 1e-6 and 7.4e-5° at 1e-7;
+    // with the growth capped at 2 (bdf::MAX_FACTOR) 4.0e-5° and 8.5e-6°.
+    let end = "sim.t_end_s=1.0";
+    let method = "sim.method=\"bdf\"";
+    let (_, reference, _) = simulate(&[end, method, "sim.rtol=1e-9"]);
+    let reference = swing(&reference);
+    let mut last = f64::INFINITY;
+    for (rtol, bound) in [(1e-6, 1e-4), (1e-7, 2e-5)] {
+        let (_, out, summary) = simulate(&[end, method, &format!("sim.rtol={rtol}")]);
+        assert_eq!(summary.switches.len(), 1);
+        let d = max_diff_on_common_times(&reference, &swing(&out));
+        assert!(
+            d < bound,
+            "rtol {rtol}: the swing {d}° off (bound {bound}°)"
+        );
+        assert!(d < last, "rtol {rtol}: {d}° is no closer than {last}°");
+        last = d;
+    }
+}
+
+#[test]
 fn the_table_cache_gives_the_lock_cycles_of_a_fresh_load_and_tells_mechanisms_apart() {
     // A study's runs share a TableCache: a run that varies only the hydraulics takes
     // the lock cycles computed before (no new entry), one that varies the mechanism

@@ -9,7 +9,8 @@
 //! ```
 //!
 //! Prints one JSON line: wall time of the solve, right-hand sides (those of the
-//! Jacobian included), steps.
+//! Jacobian included), steps, rejected attempts (error test and Newton failures) and
+//! LU set-ups.
 //!
 //! The Jacobian: vvl's circuit has no analytic Jacobian (vvl's own integrator takes
 //! forward differences too), so diffsol is given a forward-difference Jacobian–vector
@@ -154,6 +155,9 @@ fn run() -> Result<(), String> {
     let mut next = 1;
     let mut y = y0.clone();
     let mut steps = 0u64;
+    // Rejected attempts (error-test and Newton failures) and LU set-ups, from diffsol's
+    // statistics, summed over the segments.
+    let (mut rejected, mut lu) = (0usize, 0usize);
     let start = Instant::now();
     for j in 0..bounds.len() - 1 {
         let (t0, t1) = (bounds[j], bounds[j + 1]);
@@ -231,6 +235,9 @@ fn run() -> Result<(), String> {
                         break;
                     }
                 }
+                let st = solver.get_statistics();
+                rejected += st.number_of_error_test_failures + st.number_of_nonlinear_solver_fails;
+                lu += st.number_of_linear_solver_setups;
                 let ys = solver.state().y;
                 for i in 0..n {
                     y[i] = ys[i];
@@ -262,6 +269,8 @@ fn run() -> Result<(), String> {
             "wall_s": wall,
             "rhs": model.evals.get(),
             "steps": steps,
+            "rejected": rejected,
+            "lu_decompositions": lu,
             "rows": rows.len(),
         })
     );
