@@ -55,10 +55,11 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// The error norm's scales about `y`: `atol·scale_i + rtol·|y_i|`, into `scale`.
-    fn error_scale<S: OdeSystem>(&self, sys: &S, y: &DVector<f64>, scale: &mut [f64]) {
-        for (i, s) in scale.iter_mut().enumerate() {
-            *s = self.atol * sys.tolerance_scale(i) + self.rtol * y[i].abs();
+    /// The error norm's scales about `y`: `atol·scale_i + rtol·|y_i|`, into `scale`, with
+    /// `absolute` the `atol·scale_i` ([`History::prepare`]).
+    fn error_scale(&self, absolute: &[f64], y: &DVector<f64>, scale: &mut [f64]) {
+        for ((s, &a), &v) in scale.iter_mut().zip(absolute).zip(y.iter()) {
+            *s = a + self.rtol * v.abs();
         }
     }
 
@@ -130,6 +131,8 @@ pub struct History {
     f: DVector<f64>,
     g: DVector<f64>,
     scale: Vec<f64>,
+    /// `atol·scale_i` of each component (the constant part of the error scale).
+    absolute: Vec<f64>,
     /// The dense output's ends ([`DenseStep`]).
     y0: DVector<f64>,
     f0: DVector<f64>,
@@ -156,6 +159,7 @@ impl History {
             f: v(),
             g: v(),
             scale: vec![0.0; n],
+            absolute: vec![0.0; n],
             y0: v(),
             f0: v(),
             f1: v(),
@@ -181,6 +185,14 @@ impl History {
         self.equal_steps = 0;
         self.lu = None;
         self.valid = true;
+    }
+
+    /// Takes the absolute part of the error scale, `atol·scale_i`, from the settings and
+    /// the system (once per advance: the system's scales do not change within one).
+    fn prepare<S: OdeSystem>(&mut self, set: &Settings, sys: &S) {
+        for (i, a) in self.absolute.iter_mut().enumerate() {
+            *a = set.atol * sys.tolerance_scale(i);
+        }
     }
 
     /// Forgets the history: the next step restarts at order 1.
@@ -214,11 +226,16 @@ impl History {
         };
         let (rf, u) = (r(factor), r(1.0));
         // New D_j = Σ_i (R·U)_ij·D_i, into the scratch rows, then swapped in.
+        let mut ru = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
+        for (i, row) in ru.iter_mut().enumerate().take(k + 1) {
+            for (j, x) in row.iter_mut().enumerate().take(k + 1) {
+                *x = (0..=k).map(|l| rf[i][l] * u[l][j]).sum();
+            }
+        }
         for (j, out) in self.tmp.iter_mut().enumerate().take(k + 1) {
             out.fill(0.0);
-            for (i, d) in self.d.iter().enumerate().take(k + 1) {
-                let ru: f64 = (0..=k).map(|l| rf[i][l] * u[l][j]).sum();
-                out.axpy(ru, d, 1.0);
+            for (d, row) in self.d.iter().zip(&ru).take(k + 1) {
+                out.axpy(row[j], d, 1.0);
             }
         }
         for (d, t) in self.d.iter_mut().zip(self.tmp.iter_mut()).take(k + 1) {
@@ -256,6 +273,7 @@ pub fn advance<S: OdeSystem>(
         return Ok(true);
     }
     let newton_tol = set.newton_tolerance();
+    b.prepare(set, sys);
     let mut t = t0;
     if !b.valid {
         b.start(sys, t, y, h.max(set.h_min), stats);
@@ -292,7 +310,7 @@ pub fn advance<S: OdeSystem>(
         }
         let safety =
             0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iterations) as f64;
-        set.error_scale(sys, &b.y1, &mut b.scale);
+        set.error_scale(&b.absolute, &b.y1, &mut b.scale);
         let error = error_constant(k) * norm(&b.dd, &b.scale);
         // (A non-finite estimate is a rejection too.)
         if !(error <= 1.0) {
@@ -407,6 +425,7 @@ pub fn first_step<S: OdeSystem>(
 ) -> Option<(DVector<f64>, f64)> {
     let n = sys.dim();
     let (mut jac, mut b) = (KeptJacobian::new(n), History::new(n));
+    b.prepare(set, sys);
     b.start(sys, t, y, h, stats);
     let (converged, _) = solve(
         set,
@@ -421,7 +440,7 @@ pub fn first_step<S: OdeSystem>(
         stats.newton_failures += 1;
         return None;
     }
-    set.error_scale(sys, &b.y1, &mut b.scale);
+    set.error_scale(&b.absolute, &b.y1, &mut b.scale);
     let error = error_constant(1) * norm(&b.dd, &b.scale);
     Some((b.y1, error))
 }
@@ -450,7 +469,7 @@ fn solve<S: OdeSystem>(
         for j in 1..=k {
             b.psi.axpy(gamma(j) / alpha(k), &b.d[j], 1.0);
         }
-        set.error_scale(sys, &b.y_pred, &mut b.scale);
+        set.error_scale(&b.absolute, &b.y_pred, &mut b.scale);
     }
     let mut fresh = false;
     loop {
