@@ -709,7 +709,9 @@ mod tests {
     fn the_watch_takes_the_extremes_of_every_step_and_changes_no_step() {
         // The oscillator (cos t, −sin t) over 10 s swings through ±1 in both components;
         // the extremes at the steps' ends are within the steps' spacing and the error
-        // of ±1, and the watched run ends bit for bit where the unwatched one does.
+        // of ±1 — some step end lies within h/2 of each extreme, where 1 − cos(h/2) ≤
+        // h²/8 for the longest step h (from the dense advance, which takes the same
+        // steps) — and the watched run ends bit for bit where the unwatched one does.
         for m in [Method::Sdirk2, Method::Esdirk3, Method::Bdf] {
             let s = Dirk {
                 rtol: 1e-6,
@@ -734,9 +736,23 @@ mod tests {
             let x = x.expect("watched");
             // The initial state is in: y₀ starts at its maximum, 1.
             assert_eq!(x.max[0], 1.0, "{m:?}");
+            let mut longest: f64 = 0.0;
+            let (_, _, st_dense) = dense_oscillator(&s, &mut |step| {
+                longest = longest.max(step.t1 - step.t0);
+                true
+            });
+            assert_eq!(st_dense.steps, st.steps, "{m:?}: the dense advance's steps");
+            let bound = longest * longest / 8.0 + 1e-4;
+            assert!(bound < 2e-3, "{m:?}: a longest step of {longest} s");
             for (k, (hi, lo)) in x.max.iter().zip(&x.min).enumerate() {
-                assert!((hi - 1.0).abs() < 1e-3, "{m:?}: max of y{k} = {hi}");
-                assert!((lo + 1.0).abs() < 1e-3, "{m:?}: min of y{k} = {lo}");
+                assert!(
+                    (hi - 1.0).abs() < bound,
+                    "{m:?}: max of y{k} = {hi}, bound {bound}"
+                );
+                assert!(
+                    (lo + 1.0).abs() < bound,
+                    "{m:?}: min of y{k} = {lo}, bound {bound}"
+                );
             }
         }
     }
