@@ -9,8 +9,8 @@
 //! ```
 //!
 //! Prints one JSON line: wall time of the solve, right-hand sides (those of the
-//! Jacobian included), steps, rejected attempts (error test and Newton failures) and
-//! LU set-ups.
+//! Jacobian included), steps, rejected attempts (error test and Newton failures), LU
+//! set-ups and Newton iterations.
 //!
 //! The Jacobian: vvl's circuit has no analytic Jacobian (vvl's own integrator takes
 //! forward differences too), so diffsol is given a forward-difference Jacobian–vector
@@ -157,7 +157,7 @@ fn run() -> Result<(), String> {
     let mut steps = 0u64;
     // Rejected attempts (error-test and Newton failures) and LU set-ups, from diffsol's
     // statistics, summed over the segments.
-    let (mut rejected, mut lu) = (0usize, 0usize);
+    let (mut rejected, mut lu, mut newton) = (0usize, 0usize, 0usize);
     let start = Instant::now();
     for j in 0..bounds.len() - 1 {
         let (t0, t1) = (bounds[j], bounds[j + 1]);
@@ -238,6 +238,7 @@ fn run() -> Result<(), String> {
                 let st = solver.get_statistics();
                 rejected += st.number_of_error_test_failures + st.number_of_nonlinear_solver_fails;
                 lu += st.number_of_linear_solver_setups;
+                newton += st.number_of_nonlinear_solver_iterations;
                 let ys = solver.state().y;
                 for i in 0..n {
                     y[i] = ys[i];
@@ -271,6 +272,7 @@ fn run() -> Result<(), String> {
             "steps": steps,
             "rejected": rejected,
             "lu_decompositions": lu,
+            "newton_iterations": newton,
             "rows": rows.len(),
         })
     );
