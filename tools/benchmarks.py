@@ -365,7 +365,7 @@ def instruction_counts():
     """Section 6: tools/instructions.py's Markdown table, or None without valgrind."""
     if shutil.which("valgrind") is None:
         return None
-    r = subprocess.run([sys.executable, os.path.join(HERE, "instructions.py")], cwd=ROOT,
+    r = subprocess.run([sys.executable, os.path.join(HERE, "instructions.py"), "--time", "3"], cwd=ROOT,
                        check=True, capture_output=True, text=True)
     return r.stdout.strip()
 
@@ -541,9 +541,12 @@ def main():
     if counts is None:
         L.append("Not measured: valgrind is not installed.\n")
     else:
-        L.append("`python3 tools/instructions.py`: the instructions three fixed runs execute, which do not "
+        L.append("`python3 tools/instructions.py --time 3`: the instructions three fixed runs execute, which do not "
                  "move with the host as the wall times above do (stable to about 0.02 % from run to run); "
-                 "each part's share is its inclusive count.\n")
+                 "each part's share is its inclusive count. The last two columns time the same runs "
+                 "natively (the whole process, best of 3): the instructions per second of CPU are the "
+                 "host's speed at the time of this run, the figure to compare between two BENCHMARKS.md "
+                 "before their wall times.\n")
         L.append(counts + "\n")
     write(a.out, "\n".join(L))
     print(f"benchmarks: wrote {a.out} and {png}", file=sys.stderr)

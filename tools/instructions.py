@@ -14,7 +14,11 @@ parts that matter:
 - `contact`: the reference with the contact load, its first 1 s (the first switch);
 - `table`: the reference with the table load, the whole 6.1 s schedule, CSV written.
 
-    tools/instructions.py [--target DIR] [--json]
+    tools/instructions.py [--target DIR] [--json] [--time N]
+
+`--time N` also runs each workload N times natively and reports its best CPU time and
+the instructions per second of CPU that gives: the host's speed on that workload at the
+time of the run, which is what moves the wall times between runs (BENCHMARKS.md).
 
 Needs valgrind (callgrind, callgrind_annotate) and a release build (`cargo build
 --release`). Takes about two minutes. A change that is meant to be faster should show
@@ -30,6 +34,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -65,6 +70,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--target", default=os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target")))
     ap.add_argument("--json", action="store_true", help="print JSON instead of a Markdown table")
+    ap.add_argument("--time", type=int, default=0, metavar="N",
+                    help="also time each workload natively, best CPU time of N runs")
     a = ap.parse_args()
     vvl = os.path.join(a.target, "release", "vvl")
     for tool in ["valgrind", "callgrind_annotate"]:
@@ -96,17 +103,31 @@ def main():
                 for name, pat in PARTS:
                     if name not in parts and re.search(pat, what):
                         parts[name] = n
+            cpu = None
+            for _ in range(a.time):
+                native = [vvl, "run", SCENE, "--quiet", "--out", os.path.join(tmp, "s.json")] + args
+                p = subprocess.Popen(native, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                     env=dict(os.environ, RERUN_ANALYTICS="off"))
+                _, status, usage = os.wait4(p.pid, 0)
+                if os.waitstatus_to_exitcode(status) != 0:
+                    sys.exit(f"instructions: {' '.join(native)} failed")
+                c = usage.ru_utime + usage.ru_stime
+                cpu = c if cpu is None else min(cpu, c)
             results.append({"workload": label, "simulated_s": seconds, "instructions": total,
-                            "parts": parts})
+                            "parts": parts, "cpu_s": cpu})
     if a.json:
         print(json.dumps({"parts": [n for n, _ in PARTS], "workloads": results}, indent=1))
         return
+    timed = a.time > 0
+    extra = f" | CPU (s, best of {a.time}) | 10⁹ instructions per CPU s" if timed else ""
     print("| workload | simulated (s) | instructions (10⁶) | per simulated s (10⁶) | "
-          + " | ".join(name for name, _ in PARTS) + " |")
-    print("|---|---|---|---|" + "---|" * len(PARTS))
+          + " | ".join(name for name, _ in PARTS) + extra + " |")
+    print("|---|---|---|---|" + "---|" * len(PARTS) + ("---|---|" if timed else ""))
     for r in results:
         t = r["instructions"]
         cells = [f"{100 * r['parts'][n] / t:.1f} %" if n in r["parts"] else "-" for n, _ in PARTS]
+        if timed:
+            cells += [f"{r['cpu_s']:.3f}", f"{t / 1e9 / r['cpu_s']:.2f}"]
         print(f"| {r['workload']} | {r['simulated_s']} | {t / 1e6:.0f} | {t / 1e6 / r['simulated_s']:.0f} | "
               + " | ".join(cells) + " |")
 
