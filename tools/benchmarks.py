@@ -229,7 +229,7 @@ def work_precision(vvl, tmp, quick):
             rows.append({"solver": "scipy Radau", "rtol": rtol, "failed": str(e)[:200]})
             continue
         rows.append({"solver": "scipy Radau", "rtol": rtol, "wall_s": r["wall_s"], "rhs": r["nfev"],
-                     "error_deg": max_err(read_swing(out), ref_swing)})
+                     "lu": r.get("nlu"), "error_deg": max_err(read_swing(out), ref_swing)})
     for method in ["sdirk2", "esdirk3", "bdf"]:
         for rtol in ([1e-3, 1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-3, 1e-4]):
             out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
@@ -245,6 +245,8 @@ def work_precision(vvl, tmp, quick):
             st = json.load(open(summary))["integrator"]
             rows.append({"solver": f"vvl {method.upper()}", "rtol": rtol, "wall_s": solve,
                          "rhs": st["rhs_evals"] + st["jacobian_evals"] * columns,
+                         "steps": st["steps"], "rejected": st["rejected"],
+                         "newton": st["newton_iterations"], "lu": st["lu_decompositions"],
                          "error_deg": max_err(read_swing(out), ref_swing)})
     diffsol = diffsol_rows(tmp, t_end, ref_swing, quick)
     rows += diffsol
@@ -280,7 +282,9 @@ def diffsol_rows(tmp, t_end, ref_swing, quick):
             if "failed" in best:
                 row["failed"] = best["failed"]
             else:
-                row.update(wall_s=best["wall_s"], rhs=best["rhs"], error_deg=max_err(read_swing(out), ref_swing))
+                row.update(wall_s=best["wall_s"], rhs=best["rhs"], steps=best.get("steps"),
+                           rejected=best.get("rejected"), newton=best.get("newton_iterations"),
+                           lu=best.get("lu_decompositions"), error_deg=max_err(read_swing(out), ref_swing))
             rows.append(row)
     return rows
 
@@ -456,17 +460,22 @@ def main():
              "right-hand side through libvvl.so (src/ffi.rs), restarted at every mode command. Every wall "
              "time is of the solve alone (best of 3 for vvl and diffsol; a vvl process adds its "
              f"start-up, {startup['table']:.2f} s with the table load: above). Right-hand sides include those "
-             "of the difference Jacobians."
+             "of the difference Jacobians (diffsol's: two per column, its Jacobian-vector product). "
+             "Steps are accepted steps; rejected counts error-test and Newton failures; LU counts "
+             "factorisations (scipy's `nlu`); `-`: not reported by that solver."
              + ("" if wp["diffsol"] else " diffsol: not measured (tools/diffsol-bench is absent).") + "\n")
     link = os.path.relpath(os.path.abspath(png), os.path.dirname(os.path.abspath(a.out)))
     L.append(f"![work-precision]({link})\n")
-    L.append("| solver | rtol | wall (s) | rhs evaluations | max swing error (deg) |")
-    L.append("|---|---|---|---|---|")
+    L.append("| solver | rtol | wall (s) | rhs evaluations | steps | rejected | Newton iterations | LU | max swing error (deg) |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
+    count = lambda r, k: "-" if r.get(k) is None else str(r[k])
     for r in wp["rows"]:
         if "failed" in r:
-            L.append(f"| {r['solver']} | {r['rtol']:g} | failed: {r['failed']} | | |")
+            L.append(f"| {r['solver']} | {r['rtol']:g} | failed: {r['failed']} | | | | | | |")
         else:
-            L.append(f"| {r['solver']} | {r['rtol']:g} | {r['wall_s']:.3f} | {r['rhs']} | {r['error_deg']:.2e} |")
+            L.append(f"| {r['solver']} | {r['rtol']:g} | {r['wall_s']:.3f} | {r['rhs']} | "
+                     + " | ".join(count(r, k) for k in ["steps", "rejected", "newton", "lu"])
+                     + f" | {r['error_deg']:.2e} |")
     L.append("")
     def points(pred):
         return [(r["error_deg"], r["wall_s"]) for r in wp["rows"] if pred(r["solver"]) and "wall_s" in r]
