@@ -230,63 +230,80 @@ def work_precision(vvl, tmp, quick):
             continue
         rows.append({"solver": "scipy Radau", "rtol": rtol, "wall_s": r["wall_s"], "rhs": r["nfev"],
                      "lu": r.get("nlu"), "error_deg": max_err(read_swing(out), ref_swing)})
-    for method in ["sdirk2", "esdirk3", "bdf"]:
-        for rtol in ([1e-3, 1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-3, 1e-4]):
+    # vvl's and diffsol's runs, three of each setting, alternate tolerance by tolerance:
+    # the host's speed drifts over minutes here, and the best of three taken minutes
+    # apart measured the drift as much as the solvers.
+    rtols = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-3, 1e-4]
+    vvl_settings = [(m, r) for m in ["sdirk2", "esdirk3", "bdf"] for r in rtols]
+    exe = diffsol_build()
+    ds_settings = [(m, r) for m in ["bdf", "esdirk34", "tr_bdf2"] for r in rtols] if exe else []
+    vvl_best = {k: math.inf for k in vvl_settings}
+    ds_best = {k: None for k in ds_settings}
+    summary = os.path.join(tmp, "wp.json")
+    stats = {}
+    for _, at in ((rep, rt) for rep in range(3) for rt in rtols):
+        for method, rtol in (k for k in vvl_settings if k[1] == at):
             out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
-            summary = os.path.join(tmp, "wp.json")
             cmd = [vvl, "run", SCENE, "--out", summary, "--csv", out, "--set", f"sim.t_end_s={t_end}",
                    "--set", f"sim.rtol={rtol}", "--set", f'sim.method="{method}"', "--set", 'load.model="table"']
-            solve = math.inf
-            for _ in range(3):
-                process, so, se, _ = timed(cmd)
-                # The solve alone, as for the peers.
-                sim = simulation_wall(so + se)
-                solve = min(solve, sim if sim is not None else process)
-            st = json.load(open(summary))["integrator"]
-            rows.append({"solver": f"vvl {method.upper()}", "rtol": rtol, "wall_s": solve,
-                         "rhs": st["rhs_evals"] + st["jacobian_evals"] * columns,
-                         "steps": st["steps"], "rejected": st["rejected"],
-                         "newton": st["newton_iterations"], "lu": st["lu_decompositions"],
-                         "error_deg": max_err(read_swing(out), ref_swing)})
-    diffsol = diffsol_rows(tmp, t_end, ref_swing, quick)
+            process, so, se, _ = timed(cmd)
+            # The solve alone, as for the peers.
+            sim = simulation_wall(so + se)
+            vvl_best[(method, rtol)] = min(vvl_best[(method, rtol)], sim if sim is not None else process)
+            stats[(method, rtol)] = json.load(open(summary))["integrator"]
+        for method, rtol in (k for k in ds_settings if k[1] == at):
+            if ds_best[(method, rtol)] is not None and "failed" in ds_best[(method, rtol)]:
+                continue
+            j = diffsol_run(exe, tmp, t_end, method, rtol)
+            best = ds_best[(method, rtol)]
+            if "failed" in j or best is None or j["wall_s"] < best["wall_s"]:
+                ds_best[(method, rtol)] = j
+    for method, rtol in vvl_settings:
+        st = stats[(method, rtol)]
+        out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
+        rows.append({"solver": f"vvl {method.upper()}", "rtol": rtol, "wall_s": vvl_best[(method, rtol)],
+                     "rhs": st["rhs_evals"] + st["jacobian_evals"] * columns,
+                     "steps": st["steps"], "rejected": st["rejected"],
+                     "newton": st["newton_iterations"], "lu": st["lu_decompositions"],
+                     "error_deg": max_err(read_swing(out), ref_swing)})
+    diffsol = []
+    for method, rtol in ds_settings:
+        best = ds_best[(method, rtol)]
+        row = {"solver": f"diffsol {method}", "rtol": rtol}
+        if "failed" in best:
+            row["failed"] = best["failed"]
+        else:
+            out = os.path.join(tmp, f"diffsol{method}{rtol}.csv")
+            row.update(wall_s=best["wall_s"], rhs=best["rhs"], steps=best.get("steps"),
+                       rejected=best.get("rejected"), newton=best.get("newton_iterations"),
+                       lu=best.get("lu_decompositions"), error_deg=max_err(read_swing(out), ref_swing))
+        diffsol.append(row)
     rows += diffsol
     return {"reference": ref, "t_end": t_end, "rows": rows, "diffsol": bool(diffsol)}
 
 
-def diffsol_rows(tmp, t_end, ref_swing, quick):
-    """diffsol's BDF and ESDIRK34 on the same right-hand side (tools/diffsol-bench), when
-    that bench crate builds here."""
+def diffsol_build():
+    """Builds tools/diffsol-bench (diffsol's BDF, ESDIRK34 and TR-BDF2 on the same
+    right-hand side); its executable, or None when the bench crate is absent."""
     manifest = os.path.join(HERE, "diffsol-bench", "Cargo.toml")
     if not os.path.exists(manifest):
-        return []
-    lib = os.path.join(target_dir(), "release", "libvvl.so")
+        return None
     env = dict(os.environ, CARGO_TARGET_DIR=os.path.join(target_dir(), "diffsol-bench"))
     subprocess.run(["cargo", "build", "--release", "--manifest-path", manifest], cwd=ROOT, env=env,
                    check=True, capture_output=True)
-    exe = os.path.join(env["CARGO_TARGET_DIR"], "release", "diffsol-bench")
-    rows = []
-    for method in ["bdf", "esdirk34", "tr_bdf2"]:
-        for rtol in ([1e-3, 1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-3, 1e-4]):
-            out = os.path.join(tmp, f"diffsol{method}{rtol}.csv")
-            best = None
-            for _ in range(3):
-                r = subprocess.run([exe, lib, SCENE, out, "--method", method, "--rtol", str(rtol),
-                                    "--t-end", str(t_end)], capture_output=True, text=True)
-                if r.returncode != 0:
-                    best = {"failed": r.stderr.strip()[-200:]}
-                    break
-                j = json.loads(r.stdout.strip().splitlines()[-1])
-                if best is None or j["wall_s"] < best["wall_s"]:
-                    best = j
-            row = {"solver": f"diffsol {method}", "rtol": rtol}
-            if "failed" in best:
-                row["failed"] = best["failed"]
-            else:
-                row.update(wall_s=best["wall_s"], rhs=best["rhs"], steps=best.get("steps"),
-                           rejected=best.get("rejected"), newton=best.get("newton_iterations"),
-                           lu=best.get("lu_decompositions"), error_deg=max_err(read_swing(out), ref_swing))
-            rows.append(row)
-    return rows
+    return os.path.join(env["CARGO_TARGET_DIR"], "release", "diffsol-bench")
+
+
+def diffsol_run(exe, tmp, t_end, method, rtol):
+    """One diffsol-bench run: its JSON line, or {"failed": why}; the swing into
+    tmp/diffsol<method><rtol>.csv."""
+    lib = os.path.join(target_dir(), "release", "libvvl.so")
+    out = os.path.join(tmp, f"diffsol{method}{rtol}.csv")
+    r = subprocess.run([exe, lib, SCENE, out, "--method", method, "--rtol", str(rtol),
+                        "--t-end", str(t_end)], capture_output=True, text=True)
+    if r.returncode != 0:
+        return {"failed": r.stderr.strip()[-200:]}
+    return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 def interp_wall(points, err):
@@ -458,7 +475,8 @@ def main():
     L.append(f"Error: the largest swing-angle difference on the output grid from scipy Radau at rtol {ref['rtol']:g} "
              f"({ref['wall_s']:.1f} s wall, {ref['nfev']} right-hand sides). scipy integrates the same "
              "right-hand side through libvvl.so (src/ffi.rs), restarted at every mode command. Every wall "
-             "time is of the solve alone (best of 3 for vvl and diffsol; a vvl process adds its "
+             "time is of the solve alone (best of 3 for vvl and diffsol, their runs alternating tolerance by "
+             "tolerance; a vvl process adds its "
              f"start-up, {startup['table']:.2f} s with the table load: above). Right-hand sides include those "
              "of the difference Jacobians (diffsol's: two per column, its Jacobian-vector product). "
              "Steps are accepted steps; rejected counts error-test and Newton failures; LU counts "
