@@ -28,6 +28,7 @@ fewer repetitions and a smaller tolerance study, for a check of the tool itself.
 """
 import argparse
 import datetime
+import itertools
 import json
 import math
 import os
@@ -234,15 +235,17 @@ def work_precision(vvl, tmp, quick):
     # the host's speed drifts over minutes here, and the best of three taken minutes
     # apart measured the drift as much as the solvers.
     rtols = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-3, 1e-4]
-    vvl_settings = [(m, r) for m in ["sdirk2", "esdirk3", "bdf"] for r in rtols]
+    vvl_methods = ["sdirk2", "esdirk3", "bdf"]
+    vvl_settings = [(m, r) for m in vvl_methods for r in rtols]
     exe = diffsol_build()
-    ds_settings = [(m, r) for m in ["bdf", "esdirk34", "tr_bdf2"] for r in rtols] if exe else []
+    ds_methods = ["bdf", "esdirk34", "tr_bdf2"] if exe else []
+    ds_settings = [(m, r) for m in ds_methods for r in rtols]
     vvl_best = {k: math.inf for k in vvl_settings}
     ds_best = {k: None for k in ds_settings}
     summary = os.path.join(tmp, "wp.json")
     stats = {}
-    for _, at in ((rep, rt) for rep in range(3) for rt in rtols):
-        for method, rtol in (k for k in vvl_settings if k[1] == at):
+    for _, rtol in itertools.product(range(3), rtols):
+        for method in vvl_methods:
             out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
             cmd = [vvl, "run", SCENE, "--out", summary, "--csv", out, "--set", f"sim.t_end_s={t_end}",
                    "--set", f"sim.rtol={rtol}", "--set", f'sim.method="{method}"', "--set", 'load.model="table"']
@@ -251,7 +254,7 @@ def work_precision(vvl, tmp, quick):
             sim = simulation_wall(so + se)
             vvl_best[(method, rtol)] = min(vvl_best[(method, rtol)], sim if sim is not None else process)
             stats[(method, rtol)] = json.load(open(summary))["integrator"]
-        for method, rtol in (k for k in ds_settings if k[1] == at):
+        for method in ds_methods:
             if ds_best[(method, rtol)] is not None and "failed" in ds_best[(method, rtol)]:
                 continue
             j = diffsol_run(exe, tmp, t_end, method, rtol)

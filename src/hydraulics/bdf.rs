@@ -41,7 +41,10 @@
 use nalgebra::DVector;
 
 use super::dense_lu::DenseLu;
-use super::ode::{DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
+use super::ode::{
+    DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, absolute_tolerances,
+    next_step,
+};
 
 /// The tolerances and limits of a BDF advance (from [`super::Dirk`]'s).
 #[derive(Debug, Clone, Copy)]
@@ -190,9 +193,7 @@ impl History {
     /// Takes the absolute part of the error scale, `atol·scale_i`, from the settings and
     /// the system (once per advance: the system's scales do not change within one).
     fn prepare<S: OdeSystem>(&mut self, set: &Settings, sys: &S) {
-        for (i, a) in self.absolute.iter_mut().enumerate() {
-            *a = set.atol * sys.tolerance_scale(i);
-        }
+        absolute_tolerances(sys, set.atol, &mut self.absolute);
     }
 
     /// Forgets the history: the next step restarts at order 1.

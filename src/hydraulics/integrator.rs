@@ -56,7 +56,10 @@ use nalgebra::{DMatrix, DVector};
 
 use super::bdf::{self, History};
 use super::dense_lu::DenseLu;
-use super::ode::{DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, next_step};
+use super::ode::{
+    DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, absolute_tolerances,
+    next_step,
+};
 
 /// The DIRK method.
 #[derive(
@@ -361,9 +364,7 @@ impl Dirk {
             stats.lu_decompositions += 1;
         }
         let (_, lu) = w.lu.take()?;
-        w.tol.clear();
-        w.tol
-            .extend((0..n).map(|i| self.atol * sys.tolerance_scale(i)));
+        absolute_tolerances(sys, self.atol, &mut w.tol);
         let stages = tab.b.len();
         while w.ks.len() < stages {
             w.ks.push(DVector::zeros(n));

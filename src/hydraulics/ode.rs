@@ -23,6 +23,13 @@ pub trait OdeSystem {
     }
 }
 
+/// The absolute part of the error scale, `atol·scale_i` of each component (an infinite
+/// scale stays infinite: a quadrature out of the norm), into `out`.
+pub fn absolute_tolerances<S: OdeSystem + ?Sized>(sys: &S, atol: f64, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend((0..sys.dim()).map(|i| atol * sys.tolerance_scale(i)));
+}
+
 /// A forward-difference Jacobian of `sys.rhs` into `j`, with the increment
 /// `δ_k = √ε·max(|y_k|, s_k)` scaled by the component's typical magnitude `s_k` (its
 /// tolerance scale). Components with an infinite scale are quadratures that nothing

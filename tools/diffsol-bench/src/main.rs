@@ -155,8 +155,8 @@ fn run() -> Result<(), String> {
     let mut next = 1;
     let mut y = y0.clone();
     let mut steps = 0u64;
-    // Rejected attempts (error-test and Newton failures) and LU set-ups, from diffsol's
-    // statistics, summed over the segments.
+    // Rejected attempts (error-test and Newton failures), LU set-ups and Newton
+    // iterations, from diffsol's statistics, summed over the segments.
     let (mut rejected, mut lu, mut newton) = (0usize, 0usize, 0usize);
     let start = Instant::now();
     for j in 0..bounds.len() - 1 {
