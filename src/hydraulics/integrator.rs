@@ -30,9 +30,12 @@
 //! `θ ≥ 1`, fails the step). J and the LU are kept between steps (a [`Workspace`])
 //! while Newton converges in at most 3 iterations per stage; the LU is redone when h
 //! changes (by more than 1e-9: a step a rounding error off the LU's is taken on it), J
-//! when Newton slows down or fails. The
-//! error, filtered through `M⁻¹` so that stiff components do not inflate it (Hairer &
-//! Wanner, *Solving ODEs II*, §IV.8), is measured in the weighted RMS norm with
+//! when Newton slows down or fails. SDIRK2's error is filtered through `M⁻¹` so that
+//! stiff components do not inflate it (Hairer & Wanner, *Solving ODEs II*, §IV.8: its
+//! embedded method's `R̂(∞) = −2.41`); ESDIRK3's embedded method is nearly L-stable
+//! (`R̂(∞) = −0.075`) and its error is the larger of the raw and the filtered estimate
+//! (`ErrorEstimate`: the filtered one alone was too small). The error is measured in
+//! the weighted RMS norm with
 //! `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with
 //! `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below 30 %
 //! is not taken, so that the LU can be reused).
@@ -108,8 +111,30 @@ struct Tableau {
     explicit_first: bool,
     /// Order of the embedded method q̂.
     embedded_order: i32,
+    /// How the error estimate is taken from `raw = h Σ (b_i − b̂_i) K_i` (module docs).
+    error_estimate: ErrorEstimate,
     /// Newton's convergence tolerance (see [`SDIRK2_NEWTON_TOLERANCE`]).
     newton_tolerance: f64,
+}
+
+/// How a DIRK method's error estimate is taken from its embedded method's `raw`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ErrorEstimate {
+    /// `M⁻¹·raw`, `M = I − hγJ` (Hairer & Wanner, *Solving ODEs II*, §IV.8): for an
+    /// embedded method whose stability function is unbounded at infinity, whose raw
+    /// estimate of a stiff component is `O(|R̂(∞)|·y)` whatever the step. SDIRK2's
+    /// `ŷ = y + hK₁` has `R̂(∞) = 1 − 1/γ = −2.41`.
+    Filtered,
+    /// The larger of `‖raw‖` and `‖M⁻¹·raw‖`, for an embedded method that is bounded at
+    /// infinity: ESDIRK3's, made nearly L-stable by Kennedy & Carpenter (`R̂(∞) =
+    /// −0.075`; both held by a test). Filtered alone, the estimate came out too small
+    /// where the rotor is coupled to the stiff pressures; raw alone, it let a step at
+    /// rtol 1e-3 run over the check valve's closing. Table scene, 1 s, largest swing
+    /// error against scipy Radau at rtol 1e-9, rtol 1e-3 … 1e-7: filtered 6.0e-2°,
+    /// 3.1e-2°, 2.0e-2°, 1.5e-3°, 3.1e-4°; raw 20° (the switch 0.1 s early), 3.7e-3°,
+    /// 1.5e-3°, 1.2e-4°, 1.5e-4°; the larger 6.4e-2°, 1.7e-2°, 2.2e-3°, 1.2e-4°, 1.3e-5°
+    /// (steps +46 %, +19 %, +7 %, +5 %, +2 % on the filtered).
+    Larger,
 }
 
 const G2: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
@@ -121,6 +146,7 @@ static SDIRK2: Tableau = Tableau {
     gamma: G2,
     explicit_first: false,
     embedded_order: 1,
+    error_estimate: ErrorEstimate::Filtered,
     newton_tolerance: SDIRK2_NEWTON_TOLERANCE,
 };
 
@@ -157,6 +183,7 @@ static ESDIRK3: Tableau = Tableau {
     gamma: G3,
     explicit_first: true,
     embedded_order: 2,
+    error_estimate: ErrorEstimate::Larger,
     newton_tolerance: ESDIRK3_NEWTON_TOLERANCE,
 };
 
@@ -465,11 +492,17 @@ impl Dirk {
             if !lu.solve_mut(err) {
                 err.copy_from(raw);
             }
-            let norm = ((0..n)
-                .map(|i| (err[i] / (tol[i] + self.rtol * y[i].abs().max(y1[i].abs()))).powi(2))
-                .sum::<f64>()
-                / n as f64)
-                .sqrt();
+            let norm_of = |e: &DVector<f64>| {
+                ((0..n)
+                    .map(|i| (e[i] / (tol[i] + self.rtol * y[i].abs().max(y1[i].abs()))).powi(2))
+                    .sum::<f64>()
+                    / n as f64)
+                    .sqrt()
+            };
+            let norm = match tab.error_estimate {
+                ErrorEstimate::Filtered => norm_of(err),
+                ErrorEstimate::Larger => norm_of(err).max(norm_of(raw)),
+            };
             Some(norm)
         } else {
             stats.newton_failures += 1;
@@ -689,6 +722,37 @@ mod tests {
             let tab = m.tableau().expect("a DIRK method");
             assert_eq!(tab.c.last(), Some(&1.0), "{m:?}");
             assert_eq!(tab.a.last().copied(), Some(tab.b), "{m:?}");
+        }
+    }
+
+    /// `R(z) = 1 + z·bᵀ(I − zA)⁻¹·1` of the tableau's `A` with the weights `b`, by forward
+    /// substitution (A is lower triangular).
+    fn stability(tab: &Tableau, b: &[f64], z: f64) -> f64 {
+        let mut x: Vec<f64> = Vec::new();
+        for (i, row) in tab.a.iter().enumerate() {
+            let sum: f64 = (0..i).map(|j| row[j] * x[j]).sum();
+            x.push((1.0 + z * sum) / (1.0 - z * row[i]));
+        }
+        1.0 + z * b.iter().zip(&x).map(|(b, x)| b * x).sum::<f64>()
+    }
+
+    #[test]
+    fn the_error_is_filtered_alone_where_the_embedded_method_is_unbounded_at_infinity() {
+        // Both main methods are L-stable: R(∞) = 0.
+        // SDIRK2's embedded ŷ = y + hK₁: R̂(∞) = 1 − 1/γ = −2.414, an unbounded estimate
+        // of stiff components unless filtered; ESDIRK3's embedded method: −0.075.
+        let z = -1e8;
+        for (m, r_hat_inf) in [(Method::Sdirk2, 1.0 - 1.0 / G2), (Method::Esdirk3, -0.075)] {
+            let tab = m.tableau().expect("a DIRK method");
+            let r = stability(tab, tab.b, z);
+            let r_hat = stability(tab, tab.b_hat, z);
+            assert!(r.abs() < 1e-6, "{m:?}: R(∞) = {r}");
+            assert!((r_hat - r_hat_inf).abs() < 1e-3, "{m:?}: R̂(∞) = {r_hat}");
+            let filtered_only = tab.error_estimate == ErrorEstimate::Filtered;
+            assert_eq!(filtered_only, r_hat.abs() >= 1.0, "{m:?}: R̂(∞) = {r_hat}");
+            // And at z = −1 both are the decay e⁻¹ to their orders.
+            let e = (-1.0f64).exp();
+            assert!((stability(tab, tab.b, -1.0) - e).abs() < 0.02, "{m:?}");
         }
     }
 

@@ -461,6 +461,34 @@ fn bdfs_swing_converges_with_its_tolerance_through_the_holds_valve_events() {
 }
 
 #[test]
+fn esdirk3s_swing_follows_its_tolerance_and_keeps_the_check_valves_closing() {
+    // ESDIRK3 (not the scene's method) over the first second of the table scene against
+    // BDF at rtol 1e-9 (within 5e-7° of scipy Radau at 1e-9). Its error estimate is the
+    // larger of the raw and the M⁻¹-filtered one (integrator::ErrorEstimate). Measured
+    // against Radau: the filtered estimate alone gave 1.5e-3° at rtol 1e-6 and 3.1e-4°
+    // at 1e-7; the raw one alone let a step at rtol 1e-3 run over the check valve's
+    // closing (one closure instead of two, the swing 20° off, the switch 0.1 s early);
+    // the larger: 6.4e-2°, 1.2e-4°, 1.3e-5°.
+    let end = "sim.t_end_s=1.0";
+    let (_, reference, closures) = simulate(&[end, "sim.method=\"bdf\"", "sim.rtol=1e-9"]);
+    let reference = swing(&reference);
+    let method = "sim.method=\"esdirk3\"";
+    for (rtol, bound) in [(1e-3, 0.3), (1e-6, 4e-4), (1e-7, 5e-5)] {
+        let (_, out, summary) = simulate(&[end, method, &format!("sim.rtol={rtol}")]);
+        assert_eq!(summary.switches.len(), 1);
+        assert_eq!(
+            summary.check_valve_closures, closures.check_valve_closures,
+            "rtol {rtol}"
+        );
+        let d = max_diff_on_common_times(&reference, &swing(&out));
+        assert!(
+            d < bound,
+            "rtol {rtol}: the swing {d}° off (bound {bound}°)"
+        );
+    }
+}
+
+#[test]
 fn the_table_cache_gives_the_lock_cycles_of_a_fresh_load_and_tells_mechanisms_apart() {
     // A study's runs share a TableCache: a run that varies only the hydraulics takes
     // the lock cycles computed before (no new entry), one that varies the mechanism
