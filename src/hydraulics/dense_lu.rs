@@ -48,14 +48,16 @@ impl DenseLu {
         // nalgebra stores J column by column.
         let columns = j.as_slice();
         let build = || {
-            let mut lu = vec![0.0; n * n];
-            for (c, column) in columns.chunks_exact(n).enumerate() {
-                for (r, &v) in column.iter().enumerate() {
-                    lu[r * n + c] = c1 * v;
-                }
+            // Row r of M is row r of J: every n-th entry of J's storage from r.
+            let mut lu = Vec::with_capacity(n * n);
+            for r in 0..n {
+                lu.extend(columns[r..].iter().step_by(n).map(|&v| c1 * v));
             }
-            for k in 0..n {
-                lu[k * n + k] += c0;
+            for row in lu.chunks_exact_mut(n + 1) {
+                row[0] += c0;
+            }
+            if n > 0 {
+                lu[n * n - 1] += c0;
             }
             lu
         };
@@ -80,10 +82,10 @@ impl DenseLu {
         for k in 0..m {
             let mut p = k;
             let mut best = a[k * n + k].abs();
-            for r in k + 1..n {
-                let v = a[r * n + k].abs();
-                if v > best {
-                    (p, best) = (r, v);
+            let below = a.get((k + 1) * n + k..).unwrap_or(&[]);
+            for (r, &v) in below.iter().step_by(n).enumerate() {
+                if v.abs() > best {
+                    (p, best) = (k + 1 + r, v.abs());
                 }
             }
             if p >= m {
@@ -101,14 +103,13 @@ impl DenseLu {
                 continue;
             }
             let inv = 1.0 / pivot;
-            for r in k + 1..n {
-                let f = a[r * n + k] * inv;
-                a[r * n + k] = f;
+            let (head, tail) = a.split_at_mut((k + 1) * n);
+            let row_k = &head[k * n + k + 1..k * n + m];
+            for row_r in tail.chunks_exact_mut(n) {
+                let f = row_r[k] * inv;
+                row_r[k] = f;
                 if f != 0.0 {
-                    let (top, bottom) = a.split_at_mut(r * n);
-                    let row_k = &top[k * n + k + 1..k * n + m];
-                    let row_r = &mut bottom[k + 1..m];
-                    for (x, &u) in row_r.iter_mut().zip(row_k) {
+                    for (x, &u) in row_r[k + 1..m].iter_mut().zip(row_k) {
                         *x -= f * u;
                     }
                 }
