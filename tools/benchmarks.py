@@ -319,6 +319,60 @@ def interp_wall(points, err):
     return None
 
 
+def fitted_wall(points):
+    """A least-squares line log(wall) = a + b·log(error) through a solver's measured
+    points: its wall time at an error as a function, with the error range it was fitted
+    over (None for fewer than three points). One tolerance's largest error scatters by
+    about a factor 2 on this circuit (docs/development.md), so a ratio of two such lines
+    says more than a ratio of two interpolated points."""
+    pts = [(e, t) for e, t in points if e > 0 and t > 0]
+    if len(pts) < 3:
+        return None
+    xs = [math.log(e) for e, _ in pts]
+    ys = [math.log(t) for _, t in pts]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    if sxx == 0:
+        return None
+    b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+    lo, hi = min(e for e, _ in pts), max(e for e, _ in pts)
+    return (lambda e: math.exp(my + b * (math.log(e) - mx))), (lo, hi)
+
+
+def fitted_comparison(rows):
+    """The work-precision comparison on fitted lines (`fitted_wall`): at round errors
+    inside both solvers' measured ranges, the fastest vvl method's and the fastest
+    diffsol method's wall time from their lines, and Radau's; Markdown lines."""
+    def points(pred):
+        return [(r["error_deg"], r["wall_s"]) for r in rows if pred(r["solver"]) and "wall_s" in r]
+    fits = {s: fitted_wall(points(lambda x, s=s: x == s)) for s in sorted({r["solver"] for r in rows})}
+    fits = {s: f for s, f in fits.items() if f is not None}
+    vvl_fits = {s: f for s, f in fits.items() if s.startswith("vvl")}
+    ds_fits = {s: f for s, f in fits.items() if s.startswith("diffsol")}
+
+    def inside(f, e):
+        return f[1][0] <= e <= f[1][1]
+    errors = [e for e in [1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5]
+              if any(inside(f, e) for f in vvl_fits.values())]
+    if not errors:
+        return []
+    L = ["On fitted lines (each solver's wall time at the error from a least-squares line "
+         "log(wall) against log(error) through all its points above; one tolerance's error "
+         "scatters by about a factor 2 here, so these ratios are steadier than the interpolated "
+         "ones; only errors inside the solvers' measured ranges):\n",
+         "| error (deg) | fastest vvl method | its wall (s) | fastest diffsol method | its wall (s) | diffsol / vvl | Radau / vvl |",
+         "|---|---|---|---|---|---|---|"]
+    for e in errors:
+        v = min(((f[0](e), s) for s, f in vvl_fits.items() if inside(f, e)), default=None)
+        d = min(((f[0](e), s) for s, f in ds_fits.items() if inside(f, e)), default=None)
+        rf = fits.get("scipy Radau")
+        radau = f"{rf[0](e) / v[0]:.1f}x" if rf and inside(rf, e) else "-"
+        ds = f"{d[1]} | {d[0]:.3f} | {d[0] / v[0]:.2f}x" if d else "- | - | -"
+        L.append(f"| {e:g} | {v[1]} | {v[0]:.3f} | {ds} | {radau} |")
+    L.append("")
+    return L
+
+
 def plot_work_precision(wp, png):
     import matplotlib
     matplotlib.use("Agg")
@@ -518,6 +572,7 @@ def main():
             L.append(f"| {r['solver']}, {r['rtol']:g} | {r['error_deg']:.2e} | {r['wall_s']:.3f} | {fmt(t, 2)} | "
                      f"{ratio} | {fmt(d, 3)} | {dratio} |")
     L.append("")
+    L += fitted_comparison(wp["rows"])
 
     L.append("## Cam-tappet rig: vvl (rapier) and MuJoCo\n")
     L.append("15 mm base circle, 8 mm cycloidal lift over 120° + 120°, 1000 rpm, 50 g tappet, 30 N/mm + 200 N, "
