@@ -53,11 +53,8 @@ impl DenseLu {
             for r in 0..n {
                 lu.extend(columns[r..].iter().step_by(n).map(|&v| c1 * v));
             }
-            for row in lu.chunks_exact_mut(n + 1) {
-                row[0] += c0;
-            }
-            if n > 0 {
-                lu[n * n - 1] += c0;
+            for k in 0..n {
+                lu[k * n + k] += c0;
             }
             lu
         };
