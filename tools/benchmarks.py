@@ -309,6 +309,11 @@ def diffsol_run(exe, tmp, t_end, method, rtol):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+def solver_points(rows, pred):
+    """The (error, wall) points of the work-precision rows whose solver `pred` accepts."""
+    return [(r["error_deg"], r["wall_s"]) for r in rows if pred(r["solver"]) and "wall_s" in r]
+
+
 def interp_wall(points, err):
     """A solver's wall time at error `err`, log-log between its measured points."""
     pts = sorted(points)
@@ -343,9 +348,8 @@ def fitted_comparison(rows):
     """The work-precision comparison on fitted lines (`fitted_wall`): at round errors
     inside both solvers' measured ranges, the fastest vvl method's and the fastest
     diffsol method's wall time from their lines, and Radau's; Markdown lines."""
-    def points(pred):
-        return [(r["error_deg"], r["wall_s"]) for r in rows if pred(r["solver"]) and "wall_s" in r]
-    fits = {s: fitted_wall(points(lambda x, s=s: x == s)) for s in sorted({r["solver"] for r in rows})}
+    fits = {s: fitted_wall(solver_points(rows, lambda x, s=s: x == s))
+            for s in sorted({r["solver"] for r in rows})}
     fits = {s: f for s, f in fits.items() if f is not None}
     vvl_fits = {s: f for s, f in fits.items() if s.startswith("vvl")}
     ds_fits = {s: f for s, f in fits.items() if s.startswith("diffsol")}
@@ -552,10 +556,7 @@ def main():
                      + " | ".join(count(r, k) for k in ["steps", "rejected", "newton", "lu"])
                      + f" | {r['error_deg']:.2e} |")
     L.append("")
-    def points(pred):
-        return [(r["error_deg"], r["wall_s"]) for r in wp["rows"] if pred(r["solver"]) and "wall_s" in r]
-
-    radau_pts = points(lambda s: s == "scipy Radau")
+    radau_pts = solver_points(wp["rows"], lambda s: s == "scipy Radau")
     diffsol_methods = sorted({r["solver"] for r in wp["rows"] if r["solver"].startswith("diffsol")})
     L.append("At equal error (a peer's wall time interpolated log-log at vvl's error; for diffsol the "
              "fastest of its methods there; `-`: vvl's error is outside the peer's measured range):\n")
@@ -564,7 +565,7 @@ def main():
     for r in wp["rows"]:
         if r["solver"].startswith("vvl") and "wall_s" in r:
             t = interp_wall(radau_pts, r["error_deg"])
-            ds = [interp_wall(points(lambda s, m=m: s == m), r["error_deg"]) for m in diffsol_methods]
+            ds = [interp_wall(solver_points(wp["rows"], lambda s, m=m: s == m), r["error_deg"]) for m in diffsol_methods]
             ds = [d for d in ds if d is not None]
             d = min(ds) if ds else None
             ratio = "-" if t is None else f"{t / r['wall_s']:.1f}x"
