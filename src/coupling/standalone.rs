@@ -29,7 +29,7 @@ use super::run::{
 };
 use super::table_load::TableLoad;
 use crate::hydraulics::{
-    Circuit, CircuitOutput, DenseStep, Mode, OdeSystem, RotorDynamics, Stats, Workspace,
+    Circuit, CircuitOutput, DenseStep, Dirk, Mode, OdeSystem, RotorDynamics, Stats, Workspace,
     chamber_extrema, difference_jacobian, watch_chambers,
 };
 
@@ -170,6 +170,11 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
     circuit.initial_state(mode, y.as_mut_slice());
     y[THETA] = setup.initial_swing;
     let mut stats = Stats::default();
+    // No step longer than half the shortest valve event (TableLoad::longest_step).
+    let integrator = Dirk {
+        h_max: setup.integrator.h_max.min(load.longest_step()),
+        ..setup.integrator
+    };
     let mut h = setup.initial_step;
     let mut ws = Workspace::new(sys.dim());
     watch_chambers(&mut ws, &circuit, 0.0, &y);
@@ -222,7 +227,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
                     }
                     true
                 };
-                setup.integrator.advance_dense(
+                integrator.advance_dense(
                     &sys,
                     t,
                     &mut y,
@@ -233,8 +238,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
                     &mut observe,
                 )
             } else {
-                setup
-                    .integrator
+                integrator
                     .advance_with(&sys, t, &mut y, t_next, &mut h, &mut stats, &mut ws)
                     .map(|()| true)
             };

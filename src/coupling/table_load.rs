@@ -146,6 +146,44 @@ impl TableLoad {
         peak(a) + w * (peak(b) - peak(a))
     }
 
+    /// The shortest valve event of the lock cycles (s): the shortest run of samples with
+    /// the valve open (lift above `VALVE_OPEN_M`, periodic over the cycle) times the
+    /// sample spacing, at the engine's crank speed; `None` when no cycle opens the valve.
+    pub fn shortest_valve_event_s(&self) -> Option<f64> {
+        let mut shortest: Option<f64> = None;
+        for c in &self.locks {
+            let open: Vec<bool> = c.lift_m.iter().map(|&l| l > VALVE_OPEN_M).collect();
+            let n = open.len();
+            // Start from a closed sample, so that an event across the cycle's end is one.
+            let Some(closed) = open.iter().position(|&o| !o) else {
+                continue;
+            };
+            let mut run = 0usize;
+            for k in 1..=n {
+                if open[(closed + k) % n] {
+                    run += 1;
+                } else if run > 0 {
+                    let s = run as f64 * c.crank_step / self.crank.speed.abs();
+                    shortest = Some(shortest.map_or(s, |x: f64| x.min(s)));
+                    run = 0;
+                }
+            }
+        }
+        shortest
+    }
+
+    /// The longest integrator step for this forcing (s): half the shortest valve event,
+    /// so that every event holds at least one whole step and its stages sample the
+    /// force. A state at rest (the rotor held in its lock) otherwise lets the error
+    /// control grow the step past a whole valve event, which it then never sees (ESDIRK3
+    /// at rtol 1e-7 stepped from 0.5965 s to past 0.63 s over the event at 0.607 s:
+    /// the swing 3.4e-4° off there, against 1.3e-5° elsewhere). Unbounded when no
+    /// cycle opens the valve.
+    pub fn longest_step(&self) -> f64 {
+        self.shortest_valve_event_s()
+            .map_or(f64::INFINITY, |s| 0.5 * s)
+    }
+
     /// Arm x(θ) (m); clamped to the table's ends outside it.
     pub fn arm(&self, theta: f64) -> f64 {
         interpolate(&self.arm_m, self.table_start, self.table_step, theta)
@@ -205,6 +243,31 @@ mod tests {
             arm_m: vec![0.0, 1e-3, 3e-3],
             pivot_m: vec![10e-3, 9e-3, 8e-3],
         }
+    }
+
+    #[test]
+    fn the_longest_step_is_half_the_shortest_valve_event() {
+        let mut l = load();
+        // 1e-3·sin(φ/2) > VALVE_OPEN_M = 1e-5 from crank 2° to 358° on the 1° samples:
+        // 357 open samples, each 1° of crank.
+        let degree = CYCLE_RAD / 720.0 / l.crank.speed;
+        let event = l.shortest_valve_event_s().expect("the valve opens");
+        assert!((event - 357.0 * degree).abs() < 1e-12, "{event}");
+        assert!((l.longest_step() - 0.5 * 357.0 * degree).abs() < 1e-12);
+        // An event across the cycle's end is one event, not two short ones.
+        l.locks[0].lift_m.rotate_left(100);
+        assert!((l.shortest_valve_event_s().unwrap() - 357.0 * degree).abs() < 1e-12);
+        // A cycle with a shorter event (the low lift) sets it.
+        for (k, v) in l.locks[1].lift_m.iter_mut().enumerate() {
+            *v = if (10..40).contains(&k) { 2e-4 } else { 0.0 };
+        }
+        assert!((l.shortest_valve_event_s().unwrap() - 30.0 * degree).abs() < 1e-12);
+        // No event: no bound.
+        for c in &mut l.locks {
+            c.lift_m.fill(0.0);
+        }
+        assert_eq!(l.shortest_valve_event_s(), None);
+        assert_eq!(l.longest_step(), f64::INFINITY);
     }
 
     #[test]

@@ -55,14 +55,18 @@ pub struct Settings {
     pub atol: f64,
     /// Smallest step before giving up (s).
     pub h_min: f64,
+    /// Longest step (s; [`super::Dirk::h_max`]).
+    pub h_max: f64,
 }
 
 impl Settings {
-    /// The error norm's scales about `y`: `atol·scale_i + rtol·|y_i|`, into `scale`, with
-    /// `absolute` the `atol·scale_i` ([`History::prepare`]).
-    fn error_scale(&self, absolute: &[f64], y: &DVector<f64>, scale: &mut [f64]) {
-        for ((s, &a), &v) in scale.iter_mut().zip(absolute).zip(y.iter()) {
-            *s = a + self.rtol * v.abs();
+    /// The error norm's weights about `y`, the reciprocals of its scales
+    /// `atol·scale_i + rtol·|y_i|` (an infinite scale: weight 0), into `weight`, with
+    /// `absolute` the `atol·scale_i` ([`History::prepare`]). A norm then multiplies
+    /// instead of dividing per component.
+    fn error_weights(&self, absolute: &[f64], y: &DVector<f64>, weight: &mut [f64]) {
+        for ((w, &a), &v) in weight.iter_mut().zip(absolute).zip(y.as_slice()) {
+            *w = 1.0 / (a + self.rtol * v.abs());
         }
     }
 
@@ -133,7 +137,8 @@ pub struct History {
     y1: DVector<f64>,
     f: DVector<f64>,
     g: DVector<f64>,
-    scale: Vec<f64>,
+    /// The error norm's weights ([`Settings::error_weights`]).
+    weight: Vec<f64>,
     /// `atol·scale_i` of each component (the constant part of the error scale).
     absolute: Vec<f64>,
     /// The dense output's ends ([`DenseStep`]).
@@ -161,7 +166,7 @@ impl History {
             y1: v(),
             f: v(),
             g: v(),
-            scale: vec![0.0; n],
+            weight: vec![0.0; n],
             absolute: vec![0.0; n],
             y0: v(),
             f0: v(),
@@ -234,9 +239,13 @@ impl History {
             }
         }
         for (j, out) in self.tmp.iter_mut().enumerate().take(k + 1) {
+            let out = out.as_mut_slice();
             out.fill(0.0);
             for (d, row) in self.d.iter().zip(&ru).take(k + 1) {
-                out.axpy(row[j], d, 1.0);
+                let w = row[j];
+                for (o, &x) in out.iter_mut().zip(d.as_slice()) {
+                    *o += w * x;
+                }
             }
         }
         for (d, t) in self.d.iter_mut().zip(self.tmp.iter_mut()).take(k + 1) {
@@ -247,10 +256,25 @@ impl History {
     }
 }
 
-/// The weighted RMS norm of `v` with the scales `scale` (an infinite scale: left out).
-fn norm(v: &DVector<f64>, scale: &[f64]) -> f64 {
+/// `out += a·x` over the vectors' slices (nalgebra's `axpy` and `+=` go through its
+/// generic element loops, which cost more than these short vectors' arithmetic; the
+/// result is theirs to the bit: `a·x + out`, with `1·x = x` and `−1·x = −x` exact).
+fn add_scaled(out: &mut DVector<f64>, a: f64, x: &DVector<f64>) {
+    for (o, &v) in out.as_mut_slice().iter_mut().zip(x.as_slice()) {
+        *o += a * v;
+    }
+}
+
+/// The weighted RMS norm `√(Σ (v_i·w_i)²/n)` of `v` with the weights `weight`.
+fn norm(v: &DVector<f64>, weight: &[f64]) -> f64 {
     let n = v.len().max(1);
-    ((0..v.len()).map(|i| (v[i] / scale[i]).powi(2)).sum::<f64>() / n as f64).sqrt()
+    let sum: f64 = v
+        .as_slice()
+        .iter()
+        .zip(weight)
+        .map(|(x, w)| (x * w).powi(2))
+        .sum();
+    (sum / n as f64).sqrt()
 }
 
 /// [`super::Dirk::advance_dense`]'s work for `Method::Bdf` (module docs): advances `y`
@@ -277,7 +301,7 @@ pub fn advance<S: OdeSystem>(
     b.prepare(set, sys);
     let mut t = t0;
     if !b.valid {
-        b.start(sys, t, y, h.max(set.h_min), stats);
+        b.start(sys, t, y, h.max(set.h_min).min(set.h_max), stats);
         if observe.is_some() {
             b.f0.copy_from(&b.f);
         }
@@ -288,7 +312,7 @@ pub fn advance<S: OdeSystem>(
     while t < t_end {
         // Equal steps no longer than the allowed one, on the differences' step where
         // that is a rounding error away.
-        let (step, last) = next_step(t_end - t, b.h_next.max(set.h_min), Some(b.h));
+        let (step, last) = next_step(t_end - t, b.h_next.max(set.h_min).min(set.h_max), Some(b.h));
         if step != b.h {
             b.rescale(step / b.h);
         }
@@ -311,8 +335,8 @@ pub fn advance<S: OdeSystem>(
         }
         let safety =
             0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iterations) as f64;
-        set.error_scale(&b.absolute, &b.y1, &mut b.scale);
-        let error = error_constant(k) * norm(&b.dd, &b.scale);
+        set.error_weights(&b.absolute, &b.y1, &mut b.weight);
+        let error = error_constant(k) * norm(&b.dd, &b.weight);
         // (A non-finite estimate is a rejection too.)
         if !(error <= 1.0) {
             stats.rejected += 1;
@@ -321,7 +345,7 @@ pub fn advance<S: OdeSystem>(
             b.h_next = b.h;
             continue;
         }
-        if let Some(index) = b.y1.iter().position(|v| !v.is_finite()) {
+        if let Some(index) = b.y1.as_slice().iter().position(|v| !v.is_finite()) {
             return Err(IntegratorError::NonFinite { t: t_new, index });
         }
         // Accepted: D_{k+2} = d − D_{k+1}, D_{k+1} = d, D_i += D_{i+1} downwards.
@@ -332,11 +356,11 @@ pub fn advance<S: OdeSystem>(
         }
         let (lo, hi) = b.d.split_at_mut(k + 2);
         hi[0].copy_from(&b.dd);
-        hi[0] -= &lo[k + 1];
+        add_scaled(&mut hi[0], -1.0, &lo[k + 1]);
         lo[k + 1].copy_from(&b.dd);
         for i in (0..=k).rev() {
             let (a, c) = b.d.split_at_mut(i + 1);
-            a[i] += &c[0];
+            add_scaled(&mut a[i], 1.0, &c[0]);
         }
         y.copy_from(&b.d[0]);
         if let Some(x) = extrema.as_mut() {
@@ -347,7 +371,7 @@ pub fn advance<S: OdeSystem>(
         if let Some(obs) = observe.as_mut() {
             b.f1.fill(0.0);
             for j in 1..=k {
-                b.f1.axpy(1.0 / (j as f64 * b.h), &b.d[j], 1.0);
+                add_scaled(&mut b.f1, 1.0 / (j as f64 * b.h), &b.d[j]);
             }
             let go_on = obs(&DenseStep {
                 t0: t_start,
@@ -368,12 +392,12 @@ pub fn advance<S: OdeSystem>(
         }
         // The order that allows the longest next step.
         let lower = if k > 1 {
-            error_constant(k - 1) * norm(&b.d[k], &b.scale)
+            error_constant(k - 1) * norm(&b.d[k], &b.weight)
         } else {
             f64::INFINITY
         };
         let higher = if k < MAX_ORDER {
-            error_constant(k + 1) * norm(&b.d[k + 2], &b.scale)
+            error_constant(k + 1) * norm(&b.d[k + 2], &b.weight)
         } else {
             f64::INFINITY
         };
@@ -441,8 +465,8 @@ pub fn first_step<S: OdeSystem>(
         stats.newton_failures += 1;
         return None;
     }
-    set.error_scale(&b.absolute, &b.y1, &mut b.scale);
-    let error = error_constant(1) * norm(&b.dd, &b.scale);
+    set.error_weights(&b.absolute, &b.y1, &mut b.weight);
+    let error = error_constant(1) * norm(&b.dd, &b.weight);
     Some((b.y1, error))
 }
 
@@ -465,12 +489,12 @@ fn solve<S: OdeSystem>(
         b.y_pred.fill(0.0);
         b.psi.fill(0.0);
         for j in 0..=k {
-            b.y_pred += &b.d[j];
+            add_scaled(&mut b.y_pred, 1.0, &b.d[j]);
         }
         for j in 1..=k {
-            b.psi.axpy(gamma(j) / alpha(k), &b.d[j], 1.0);
+            add_scaled(&mut b.psi, gamma(j) / alpha(k), &b.d[j]);
         }
-        set.error_scale(&b.absolute, &b.y_pred, &mut b.scale);
+        set.error_weights(&b.absolute, &b.y_pred, &mut b.weight);
     }
     let mut fresh = false;
     loop {
@@ -499,24 +523,44 @@ fn solve<S: OdeSystem>(
             sys.rhs(t_new, &b.y1, &mut b.f);
             stats.rhs_evals += 1;
             stats.newton_iterations += 1;
-            if b.f.iter().any(|v| !v.is_finite()) {
+            // The residual, and whether f was finite (without an early exit, so that
+            // the loop vectorises).
+            let mut finite = true;
+            for (((g, &f), &psi), &dd) in
+                b.g.as_mut_slice()
+                    .iter_mut()
+                    .zip(b.f.as_slice())
+                    .zip(b.psi.as_slice())
+                    .zip(b.dd.as_slice())
+            {
+                finite &= f.is_finite();
+                *g = c * f - psi - dd;
+            }
+            if !finite || !lu.solve_mut(&mut b.g) {
                 break;
             }
-            for i in 0..n {
-                b.g[i] = c * b.f[i] - b.psi[i] - b.dd[i];
+            // The correction's norm, and the correction applied in the same pass (a
+            // Newton that gives up below returns unconverged, and its iterate is then
+            // not used: the step is retried from the prediction or rejected).
+            let mut sum = 0.0;
+            for (((&g, &w), y1), dd) in
+                b.g.as_slice()
+                    .iter()
+                    .zip(&b.weight)
+                    .zip(b.y1.as_mut_slice())
+                    .zip(b.dd.as_mut_slice())
+            {
+                sum += (g * w).powi(2);
+                *y1 += g;
+                *dd += g;
             }
-            if !lu.solve_mut(&mut b.g) {
-                break;
-            }
-            let dy = norm(&b.g, &b.scale);
+            let dy = (sum / n.max(1) as f64).sqrt();
             let rate = previous.map(|p| dy / p);
             if let Some(r) = rate
                 && (r >= 1.0 || r.powi((NEWTON_MAXITER - it) as i32) / (1.0 - r) * dy > newton_tol)
             {
                 break;
             }
-            b.y1 += &b.g;
-            b.dd += &b.g;
             if dy == 0.0 || rate.is_some_and(|r| r / (1.0 - r) * dy < newton_tol) {
                 converged = true;
                 break;
@@ -541,6 +585,7 @@ mod tests {
             rtol,
             atol: rtol,
             h_min: 1e-14,
+            h_max: f64::INFINITY,
         }
     }
 

@@ -51,7 +51,7 @@
 use super::check_valve::{PilotCheckValve, smoothstep};
 use super::conduit::Conduit;
 use super::fluid::Fluid;
-use super::orifice::Orifice;
+use super::orifice::{Orifice, OrificeLaw};
 use super::port_c::PortCGeometry;
 use super::rotor::RotorGeometry;
 use super::valve::DirectionalValve;
@@ -311,6 +311,8 @@ pub struct Circuit {
     pub mu: f64,
     /// Vapour pressure, gauge (Pa).
     pub p_vapour: f64,
+    /// The orifice law for this oil.
+    orifice_law: OrificeLaw,
 }
 
 impl Circuit {
@@ -324,6 +326,7 @@ impl Circuit {
             nu,
             mu: f.density_kg_m3 * nu,
             p_vapour: f.vapour_pressure_pa - f.p_atm_pa,
+            orifice_law: params.orifice.law(f.density_kg_m3, nu),
             layout,
             params,
         }
@@ -360,7 +363,7 @@ impl Circuit {
     }
 
     fn orifice(&self, a: f64, dp: f64) -> f64 {
-        self.params.orifice.flow(a, dp, self.rho, self.nu).0
+        self.orifice_law.flow(a, dp).0
     }
 
     /// Right-hand side of the circuit's states for rotor angle `theta` (rad) and speed

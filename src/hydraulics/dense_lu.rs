@@ -3,10 +3,14 @@
 //! `M = I − c·J` (c = hγ for a stage, dt for the coupling's sensitivity) is factorised
 //! as `P·M = L·U` by Gaussian elimination with partial pivoting (the largest magnitude
 //! in each column below the diagonal is swapped up), `L` unit lower triangular and `U`
-//! upper triangular, both kept row by row in one contiguous array; `M x = b` is then
-//! solved by the row swaps, forward substitution `L y = P b` and back substitution
-//! `U x = y`. The same algorithm as nalgebra's `LU`, written for the circuit's 14–16
-//! states: each solve is two passes of contiguous dot products with no views or
+//! upper triangular, both kept column by column in one contiguous array (J's own
+//! layout, so forming `M` is one scaled copy); `M x = b` is then solved by the row
+//! swaps, forward substitution `L y = P b` and back substitution `U x = y`. The same
+//! algorithm as nalgebra's `LU`, written for the circuit's 14–16 states: the elimination
+//! and both substitutions go by columns — once a pivot or an `x_j` is known, the
+//! updates it makes to the later entries are independent of each other and run over a
+//! contiguous column, with no dependent sum per row (whose chain of additions, and the
+//! division at its end, bounded the earlier row-by-row solve) and no views or
 //! bounds-checked column walks (nalgebra's generic dynamic solve was a tenth of a
 //! coupled run). Tested against nalgebra's on random matrices.
 //!
@@ -32,8 +36,13 @@ pub struct DenseLu {
     /// Columns `m..n` of the factorised matrix are multiples of identity columns, and
     /// no row `≥ m` was a pivot: the work is confined to the first `m` columns.
     m: usize,
-    /// Row-major: `U` on and above the diagonal, `L` (unit diagonal implied) below.
+    /// Column-major (as nalgebra's `J`): `U` on and above the diagonal, `L` (unit
+    /// diagonal implied) below; entry `(r, c)` at `c·n + r`.
     lu: Vec<f64>,
+    /// The reciprocals of `U`'s first `m` diagonal entries (the back substitution
+    /// multiplies by them: a division's latency on its dependent chain is three
+    /// multiplications').
+    inverse_pivots: Vec<f64>,
     /// Row swapped with row `k` at elimination step `k`.
     swaps: Vec<usize>,
     /// Whether every pivot is nonzero and finite.
@@ -45,14 +54,10 @@ impl DenseLu {
     /// without forming it first.
     pub fn shifted(c0: f64, c1: f64, j: &DMatrix<f64>) -> Self {
         let n = j.nrows();
-        // nalgebra stores J column by column.
+        // nalgebra stores J column by column, as the factorisation does.
         let columns = j.as_slice();
         let build = || {
-            // Row r of M is row r of J: every n-th entry of J's storage from r.
-            let mut lu = Vec::with_capacity(n * n);
-            for r in 0..n {
-                lu.extend(columns[r..].iter().step_by(n).map(|&v| c1 * v));
-            }
+            let mut lu: Vec<f64> = columns.iter().map(|&v| c1 * v).collect();
             for k in 0..n {
                 lu[k * n + k] += c0;
             }
@@ -70,19 +75,25 @@ impl DenseLu {
         }
     }
 
-    /// Factorises the row-major `n × n` matrix `a` whose columns `m..n` are multiples of
-    /// identity columns (module docs; `m = n`: any matrix, the full elimination), or
+    /// Factorises the column-major `n × n` matrix `a` whose columns `m..n` are multiples
+    /// of identity columns (module docs; `m = n`: any matrix, the full elimination), or
     /// `None` when a row `≥ m` would be a pivot (then the full elimination is needed).
+    ///
+    /// Right-looking elimination by columns: step `k` scales column `k` below the
+    /// diagonal into `L`'s multipliers `l_r = a_rk / a_kk`, then subtracts `l_r·a_kc`
+    /// from every entry below row `k` of each later column `c < m` — contiguous runs,
+    /// and each entry receives the same operations in the same order as in a row-by-row
+    /// elimination.
     fn factor(n: usize, m: usize, mut a: Vec<f64>) -> Option<Self> {
         let mut swaps: Vec<usize> = (0..n).collect();
         let mut invertible = true;
         for k in 0..m {
+            let column = &a[k * n..(k + 1) * n];
             let mut p = k;
-            let mut best = a[k * n + k].abs();
-            let below = a.get((k + 1) * n + k..).unwrap_or(&[]);
-            for (r, &v) in below.iter().step_by(n).enumerate() {
+            let mut best = column[k].abs();
+            for (r, &v) in column.iter().enumerate().skip(k + 1) {
                 if v.abs() > best {
-                    (p, best) = (k + 1 + r, v.abs());
+                    (p, best) = (r, v.abs());
                 }
             }
             if p >= m {
@@ -91,7 +102,7 @@ impl DenseLu {
             swaps[k] = p;
             if p != k {
                 for c in 0..m {
-                    a.swap(k * n + c, p * n + c);
+                    a.swap(c * n + k, c * n + p);
                 }
             }
             let pivot = a[k * n + k];
@@ -101,13 +112,15 @@ impl DenseLu {
             }
             let inv = 1.0 / pivot;
             let (head, tail) = a.split_at_mut((k + 1) * n);
-            let row_k = &head[k * n + k + 1..k * n + m];
-            for row_r in tail.chunks_exact_mut(n) {
-                let f = row_r[k] * inv;
-                row_r[k] = f;
-                if f != 0.0 {
-                    for (x, &u) in row_r[k + 1..m].iter_mut().zip(row_k) {
-                        *x -= f * u;
+            let multipliers = &mut head[k * n + k + 1..];
+            for l in multipliers.iter_mut() {
+                *l *= inv;
+            }
+            for later in tail.chunks_exact_mut(n).take(m - k - 1) {
+                let u = later[k];
+                if u != 0.0 {
+                    for (x, &l) in later[k + 1..].iter_mut().zip(&*multipliers) {
+                        *x -= l * u;
                     }
                 }
             }
@@ -118,10 +131,12 @@ impl DenseLu {
                 invertible = false;
             }
         }
+        let inverse_pivots = (0..m).map(|k| 1.0 / a[k * n + k]).collect();
         Some(Self {
             n,
             m,
             lu: a,
+            inverse_pivots,
             swaps,
             invertible,
         })
@@ -129,6 +144,11 @@ impl DenseLu {
 
     /// Solves `M x = b` in place; false (and `b` left undefined) when `M` is singular
     /// (a zero or non-finite pivot).
+    ///
+    /// Both substitutions go by columns: once `x_j` is known, `L_ij·x_j` (forward) or
+    /// `U_ij·x_j` (backward) is subtracted from every later entry at once — independent
+    /// updates over a contiguous column instead of one dependent sum per row — and the
+    /// back substitution multiplies by the pivots' reciprocals.
     pub fn solve_mut(&self, b: &mut DVector<f64>) -> bool {
         if !self.invertible || b.len() != self.n {
             return false;
@@ -138,42 +158,52 @@ impl DenseLu {
         for (k, &p) in self.swaps.iter().enumerate().take(m) {
             x.swap(k, p);
         }
-        // Forward: rows below m only see the first m columns of L (the rest is ±0).
-        for i in 1..n {
-            let row = &self.lu[i * n..i * n + i.min(m)];
-            let s: f64 = row.iter().zip(&x[..i.min(m)]).map(|(l, y)| l * y).sum();
-            x[i] -= s;
+        // Forward with the unit L: its columns m.. are ±0 below the diagonal.
+        for (j, column) in self.lu.chunks_exact(n).enumerate().take(m) {
+            let (done, rest) = x.split_at_mut(j + 1);
+            let xj = done[j];
+            for (xi, &l) in rest.iter_mut().zip(&column[j + 1..]) {
+                *xi -= l * xj;
+            }
         }
-        // Backward: the trailing rows are diagonal; U's trailing columns are ±0.
+        // Backward: the trailing rows are diagonal; U's trailing columns are ±0 above it.
         for (i, xi) in x.iter_mut().enumerate().skip(m) {
             *xi /= self.lu[i * n + i];
         }
-        for i in (0..m).rev() {
-            let row = &self.lu[i * n + i + 1..i * n + m];
-            let s: f64 = row.iter().zip(&x[i + 1..m]).map(|(u, y)| u * y).sum();
-            x[i] = (x[i] - s) / self.lu[i * n + i];
+        for (j, column) in self.lu.chunks_exact(n).enumerate().take(m).rev() {
+            let (above, rest) = x.split_at_mut(j);
+            let xj = rest[0] * self.inverse_pivots[j];
+            rest[0] = xj;
+            for (xi, &u) in above.iter_mut().zip(column) {
+                *xi -= u * xj;
+            }
         }
         true
     }
 
     /// Solves `Mᵀ x = b` in place (the adjoint: `gᵀM⁻¹v = xᵀv` for every `v` with one
     /// solve for `g`); false when `M` is singular. `Mᵀ = Uᵀ·Lᵀ·P`: forward substitution
-    /// with `Uᵀ`, back substitution with the unit `Lᵀ`, then the row swaps undone in
-    /// reverse order. Over the whole matrix: the trailing block's stored entries are the
-    /// full elimination's (module docs), and the adjoint is solved once per
-    /// factorisation, so there is no shortcut to take.
+    /// with `Uᵀ`, back substitution with the unit `Lᵀ` (each a dot product with a
+    /// stored column), then the row swaps undone in reverse order. Over the whole
+    /// matrix: the trailing block's stored entries are the full elimination's (module
+    /// docs), and the adjoint is solved once per factorisation, so there is no shortcut
+    /// to take.
     pub fn solve_transpose_mut(&self, b: &mut DVector<f64>) -> bool {
         if !self.invertible || b.len() != self.n {
             return false;
         }
         let n = self.n;
-        let (lu, x) = (&self.lu, b.as_mut_slice());
-        for i in 0..n {
-            let s: f64 = (0..i).map(|k| lu[k * n + i] * x[k]).sum();
-            x[i] = (x[i] - s) / lu[i * n + i];
+        let x = b.as_mut_slice();
+        for (i, column) in self.lu.chunks_exact(n).enumerate() {
+            let s: f64 = column[..i].iter().zip(&x[..i]).map(|(u, y)| u * y).sum();
+            x[i] = (x[i] - s) / column[i];
         }
-        for i in (0..n).rev() {
-            let s: f64 = (i + 1..n).map(|k| lu[k * n + i] * x[k]).sum();
+        for (i, column) in self.lu.chunks_exact(n).enumerate().rev() {
+            let s: f64 = column[i + 1..]
+                .iter()
+                .zip(&x[i + 1..])
+                .map(|(l, y)| l * y)
+                .sum();
             x[i] -= s;
         }
         for (k, &p) in self.swaps.iter().enumerate().take(self.m).rev() {
@@ -245,7 +275,7 @@ mod tests {
     fn full(c0: f64, c1: f64, j: &DMatrix<f64>) -> DenseLu {
         let n = j.nrows();
         let a = (0..n * n)
-            .map(|k| c1 * j[(k / n, k % n)] + if k / n == k % n { c0 } else { 0.0 })
+            .map(|k| c1 * j[(k % n, k / n)] + if k / n == k % n { c0 } else { 0.0 })
             .collect();
         DenseLu::factor(n, n, a).expect("the full elimination refuses no pivot")
     }

@@ -198,6 +198,11 @@ pub struct Dirk {
     pub atol: f64,
     /// Smallest step before giving up (s). Default 1e-14.
     pub h_min: f64,
+    /// Longest step (s). Default unbounded. Error control only sees the forcing where
+    /// a step's stages sample it: a forcing pulse shorter than the step, on a state at
+    /// rest, can be stepped over unseen (the stand-alone run bounds the step by its
+    /// table load's valve events, `TableLoad::longest_step`).
+    pub h_max: f64,
     /// Newton iterations per stage before the step is retried smaller. Default 8.
     pub max_newton: usize,
 }
@@ -209,6 +214,7 @@ impl Default for Dirk {
             rtol: 1e-6,
             atol: 1e-6,
             h_min: 1e-14,
+            h_max: f64::INFINITY,
             max_newton: 8,
         }
     }
@@ -345,6 +351,7 @@ impl Dirk {
             rtol: self.rtol,
             atol: self.atol,
             h_min: self.h_min,
+            h_max: self.h_max,
         }
     }
 
@@ -410,7 +417,6 @@ impl Dirk {
             last_k,
             ..
         } = w;
-        let scale = |v: &DVector<f64>, i: usize| tol[i] + self.rtol * v[i].abs();
         let mut ok = true;
         for i in 0..stages {
             let ts = t + tab.c[i] * h;
@@ -437,15 +443,29 @@ impl Dirk {
                 sys.rhs(ts, z, f);
                 stats.rhs_evals += 1;
                 stats.newton_iterations += 1;
-                // G(Z) = Z − base − hγ f(Z);  M ΔZ = −G.
-                for k in 0..n {
-                    g[k] = (base[k] - z[k]) + f[k] * hg;
+                // G(Z) = Z − base − hγ f(Z);  M ΔZ = −G. (Slices, not the vectors'
+                // own iterators or indices: nalgebra's element iterator is strided and
+                // its index checked, and neither vectorises.)
+                let (base_s, f_s) = (base.as_slice(), f.as_slice());
+                for (((g, &b), &z), &f) in g
+                    .as_mut_slice()
+                    .iter_mut()
+                    .zip(base_s)
+                    .zip(z.as_slice())
+                    .zip(f_s)
+                {
+                    *g = (b - z) + f * hg;
                 }
                 if !lu.solve_mut(g) {
                     break;
                 }
-                *z += &*g;
-                let norm = (0..n).map(|k| (g[k] / scale(z, k)).powi(2)).sum::<f64>() / n as f64;
+                // Z += ΔZ, and ΔZ's norm with the scales about the new Z.
+                let mut sum = 0.0;
+                for ((z, &g), &tol) in z.as_mut_slice().iter_mut().zip(g.as_slice()).zip(&*tol) {
+                    *z += g;
+                    sum += (g / (tol + self.rtol * z.abs())).powi(2);
+                }
+                let norm = sum / n as f64;
                 if !norm.is_finite() {
                     break;
                 }
@@ -477,8 +497,13 @@ impl Dirk {
                 break;
             }
             // K_i = (Z_i − base_i)/(hγ): f at the converged stage without another call.
-            for k in 0..n {
-                ks[i][k] = (z[k] - base[k]) / hg;
+            for ((k, &z), &b) in ks[i]
+                .as_mut_slice()
+                .iter_mut()
+                .zip(z.as_slice())
+                .zip(base.as_slice())
+            {
+                *k = (z - b) / hg;
             }
         }
         let result = if ok {
@@ -493,11 +518,16 @@ impl Dirk {
                 err.copy_from(raw);
             }
             let norm_of = |e: &DVector<f64>| {
-                ((0..n)
-                    .map(|i| (e[i] / (tol[i] + self.rtol * y[i].abs().max(y1[i].abs()))).powi(2))
-                    .sum::<f64>()
-                    / n as f64)
-                    .sqrt()
+                let sum: f64 = e
+                    .as_slice()
+                    .iter()
+                    .zip(&*tol)
+                    .zip(y.as_slice().iter().zip(y1.as_slice()))
+                    .map(|((e, tol), (y, y1))| {
+                        (e / (tol + self.rtol * y.abs().max(y1.abs()))).powi(2)
+                    })
+                    .sum();
+                (sum / n as f64).sqrt()
             };
             let norm = match tab.error_estimate {
                 ErrorEstimate::Filtered => norm_of(err),
@@ -611,8 +641,9 @@ impl Dirk {
         }
         let mut hh = h.max(self.h_min).min(span);
         while t < t_end {
-            // Equal steps no longer than hh, on the LU's step where that is a rounding
-            // error away.
+            // Equal steps no longer than hh (nor h_max), on the LU's step where that is
+            // a rounding error away.
+            hh = hh.min(self.h_max);
             let (step, last) = next_step(t_end - t, hh, w.lu.as_ref().map(|(hl, _)| *hl));
             let stale = !w.j_fresh && w.jac.valid;
             let iterations = stats.newton_iterations;

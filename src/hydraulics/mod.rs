@@ -47,7 +47,7 @@ pub use fluid::Fluid;
 pub use integrator::{Dirk, Method, Workspace};
 pub use leakage::gap_flow;
 pub use ode::{DenseStep, Extrema, IntegratorError, OdeSystem, Stats, difference_jacobian};
-pub use orifice::Orifice;
+pub use orifice::{Orifice, OrificeLaw};
 pub use port_c::{PortCGeometry, segment_area};
 pub use rotor::{Leakage, RotorGeometry};
 pub use rotor_dynamics::RotorDynamics;

@@ -47,9 +47,80 @@ impl Orifice {
     }
 }
 
+/// An [`Orifice`]'s law for one oil (density and viscosity folded in): the same flow
+/// as [`Orifice::flow`] with its per-oil constants taken once. With
+/// `d_h = √(4A/π)`, `p_cr = ½ρ(Re_cr·ν/(C_d·d_h))² = c_cr/A`, `c_cr = ½ρ(Re_cr·ν/C_d)²·π/4`
+/// (the hydraulic diameter's floor of 1 nm an area's floor of `π/4·10⁻¹⁸ m²`), and
+/// `Q = C_d√(2/ρ)·A·Δp/(Δp² + p_cr²)^¼`: no square root of the area and one division
+/// fewer per orifice in the circuit's right-hand side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrificeLaw {
+    /// `C_d·√(2/ρ)` (m^1.5/kg^0.5).
+    k: f64,
+    /// `c_cr = p_cr·A` (N).
+    pc_area: f64,
+}
+
+/// The area below which the hydraulic diameter is held at 1 nm (m²).
+const AREA_FLOOR_M2: f64 = std::f64::consts::FRAC_PI_4 * 1e-18;
+
+impl Orifice {
+    /// The law for an oil of density `rho` (kg/m³) and kinematic viscosity `nu` (m²/s).
+    pub fn law(&self, rho: f64, nu: f64) -> OrificeLaw {
+        OrificeLaw {
+            k: self.cd * (2.0 / rho).sqrt(),
+            pc_area: 0.5
+                * rho
+                * (self.re_critical * nu / self.cd).powi(2)
+                * std::f64::consts::FRAC_PI_4,
+        }
+    }
+}
+
+impl OrificeLaw {
+    /// Flow (m³/s) and its derivative dQ/dΔp for area `a` (m²) and `dp` (Pa), as
+    /// [`Orifice::flow`].
+    pub fn flow(&self, a: f64, dp: f64) -> (f64, f64) {
+        if a <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let pc = self.pc_area / a.max(AREA_FLOOR_M2);
+        let k = self.k * a;
+        let s = dp * dp + pc * pc;
+        let quarter = s.sqrt().sqrt();
+        (
+            k * dp / quarter,
+            k * (0.5 * dp * dp + pc * pc) / (s * quarter),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_oils_law_is_the_orifices_flow() {
+        let o = Orifice::default();
+        for (rho, nu) in [(860.0, 12e-6), (870.0, 60e-6), (850.0, 6e-6)] {
+            let law = o.law(rho, nu);
+            for a in [1e-22, 1e-18, 1e-12, 1e-9, 1e-7, 3e-6] {
+                for dp in [-3e5, -50.0, -1e-3, 0.0, 3.0, 400.0, 2e5] {
+                    let (want, dwant) = o.flow(a, dp, rho, nu);
+                    let (got, dgot) = law.flow(a, dp);
+                    assert!(
+                        (got - want).abs() <= 1e-14 * want.abs(),
+                        "{a} {dp}: {got} vs {want}"
+                    );
+                    assert!(
+                        (dgot - dwant).abs() <= 1e-14 * dwant.abs(),
+                        "{a} {dp}: {dgot} vs {dwant}"
+                    );
+                }
+            }
+            assert_eq!(law.flow(0.0, 1e5), (0.0, 0.0));
+        }
+    }
 
     #[test]
     fn turbulent_and_laminar_limits() {
