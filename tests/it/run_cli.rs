@@ -674,7 +674,25 @@ fn check_and_run_stream_to_a_live_viewer() {
         .local_addr()
         .unwrap()
         .port();
-    let mut server = std::process::Command::new(py.with_file_name("rerun"))
+    // The SDK's own viewer binary, not its `bin/rerun` Python wrapper: the wrapper runs
+    // the binary as a child, and killing the wrapper left that server running after the
+    // test (one orphaned server per test run).
+    let located = std::process::Command::new(&py)
+        .args([
+            "-c",
+            "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))",
+        ])
+        .output()
+        .expect("locate the rerun binary");
+    let viewer = String::from_utf8(located.stdout)
+        .unwrap()
+        .trim()
+        .to_string();
+    assert!(
+        std::path::Path::new(&viewer).is_file(),
+        "no rerun binary at {viewer:?}"
+    );
+    let mut server = std::process::Command::new(&viewer)
         .args([
             "--serve-grpc",
             "--bind",
