@@ -3,16 +3,27 @@
 //! `M = I − c·J` (c = hγ for a stage, dt for the coupling's sensitivity) is factorised
 //! as `P·M = L·U` by Gaussian elimination with partial pivoting (the largest magnitude
 //! in each column below the diagonal is swapped up), `L` unit lower triangular and `U`
-//! upper triangular, both kept column by column in one contiguous array (J's own
+//! upper triangular, factorised column by column in one contiguous array (J's own
 //! layout, so forming `M` is one scaled copy); `M x = b` is then solved by the row
 //! swaps, forward substitution `L y = P b` and back substitution `U x = y`. The same
-//! algorithm as nalgebra's `LU`, written for the circuit's 14–16 states: the elimination
+//! algorithm as nalgebra's `LU`, written for the circuit's 14–18 states: the elimination
 //! and both substitutions go by columns — once a pivot or an `x_j` is known, the
 //! updates it makes to the later entries are independent of each other and run over a
 //! contiguous column, with no dependent sum per row (whose chain of additions, and the
-//! division at its end, bounded the earlier row-by-row solve) and no views or
-//! bounds-checked column walks (nalgebra's generic dynamic solve was a tenth of a
-//! coupled run). Tested against nalgebra's on random matrices.
+//! division at its end, bounded the earlier row-by-row solve), and the back
+//! substitution multiplies by the pivots' reciprocals.
+//!
+//! **Whole columns.** After the elimination `L`'s columns are kept with zeros on and
+//! above the diagonal and `U`'s with zeros on and below it, so that a substitution
+//! subtracts `column·x_j` over the same rows at every `j` (`x_i − 0·x_j = x_i`: the
+//! result is the triangular solve's to the bit, up to the sign of a zero). Every pass
+//! then has the same length, and for the circuit's sizes (`n, m` = 14, 10 in the
+//! coupled run; 16, 12 stand-alone; 18, 14 and 16, 12 with the conduits' inertance) a
+//! compile-time one: the passes unroll into straight vector code on a copy of `x` on
+//! the stack. A solve took 180 → 77 ns at 14 states and 185 → 157 ns at 16 (a
+//! micro-benchmark against the version with passes of varying length, alternated), and
+//! the coupled run's hydraulics 30 % fewer instructions (docs/development.md). Tested
+//! against nalgebra's on random matrices, for the fixed and the run-time sizes.
 //!
 //! **Trailing identity block.** The circuit's last states are quadratures (volumes
 //! integrated for the bookkeeping) that nothing depends on: their Jacobian columns are
@@ -36,13 +47,19 @@ pub struct DenseLu {
     /// Columns `m..n` of the factorised matrix are multiples of identity columns, and
     /// no row `≥ m` was a pivot: the work is confined to the first `m` columns.
     m: usize,
-    /// Column-major (as nalgebra's `J`): `U` on and above the diagonal, `L` (unit
-    /// diagonal implied) below; entry `(r, c)` at `c·n + r`.
-    lu: Vec<f64>,
-    /// The reciprocals of `U`'s first `m` diagonal entries (the back substitution
-    /// multiplies by them: a division's latency on its dependent chain is three
-    /// multiplications').
-    inverse_pivots: Vec<f64>,
+    /// `L` column-major (as nalgebra's `J`; entry `(r, c)` at `c·n + r`), its unit
+    /// diagonal and everything above it zero in the first `m` columns, so that the
+    /// forward substitution subtracts each of those columns whole. (The factorised
+    /// array itself, `U`'s part moved to `upper`; its columns `m..` are the untouched
+    /// identity columns, never read.)
+    lower: Vec<f64>,
+    /// In one allocation: `U`'s first `m` columns, their first `m` entries each (`m × m`,
+    /// column-major, zero on and below the diagonal; `U`'s columns `m..` are zero above
+    /// the diagonal, module docs), then `U`'s `n` diagonal entries (the pivots), then
+    /// the reciprocals of the first `m` pivots (the back substitution multiplies by
+    /// them: a division's latency on its dependent chain is three multiplications').
+    /// [`DenseLu::upper`], [`DenseLu::pivots`], [`DenseLu::inverse_pivots`].
+    u: Vec<f64>,
     /// Row swapped with row `k` at elimination step `k`.
     swaps: Vec<usize>,
     /// Whether every pivot is nonzero and finite.
@@ -131,15 +148,43 @@ impl DenseLu {
                 invertible = false;
             }
         }
-        let inverse_pivots = (0..m).map(|k| 1.0 / a[k * n + k]).collect();
+        let mut u = vec![0.0; m * m + n + m];
+        let (upper, rest) = u.split_at_mut(m * m);
+        let (pivots, inverse) = rest.split_at_mut(n);
+        for (k, p) in pivots.iter_mut().enumerate() {
+            *p = a[k * n + k];
+        }
+        for (inv, p) in inverse.iter_mut().zip(&*pivots) {
+            *inv = 1.0 / p;
+        }
+        for (j, column) in a.chunks_exact_mut(n).enumerate().take(m) {
+            upper[j * m..j * m + j].copy_from_slice(&column[..j]);
+            column[..=j].fill(0.0);
+        }
         Some(Self {
             n,
             m,
-            lu: a,
-            inverse_pivots,
+            lower: a,
+            u,
             swaps,
             invertible,
         })
+    }
+
+    /// `U`'s first `m` columns (`m × m`, column-major), zero on and below the diagonal.
+    fn upper(&self) -> &[f64] {
+        &self.u[..self.m * self.m]
+    }
+
+    /// `U`'s diagonal.
+    fn pivots(&self) -> &[f64] {
+        let mm = self.m * self.m;
+        &self.u[mm..mm + self.n]
+    }
+
+    /// The reciprocals of the first `m` pivots.
+    fn inverse_pivots(&self) -> &[f64] {
+        &self.u[self.m * self.m + self.n..]
     }
 
     /// Solves `M x = b` in place; false (and `b` left undefined) when `M` is singular
@@ -158,27 +203,70 @@ impl DenseLu {
         for (k, &p) in self.swaps.iter().enumerate().take(m) {
             x.swap(k, p);
         }
-        // Forward with the unit L: its columns m.. are ±0 below the diagonal.
-        for (j, column) in self.lu.chunks_exact(n).enumerate().take(m) {
-            let (done, rest) = x.split_at_mut(j + 1);
-            let xj = done[j];
-            for (xi, &l) in rest.iter_mut().zip(&column[j + 1..]) {
+        // The circuit's sizes with loops of fixed length (unrolled, no aliasing checks
+        // against the vector's heap buffer); any other size the same arithmetic with
+        // loops of run-time length.
+        match (n, m) {
+            (14, 10) => self.substitute_fixed::<14, 10>(x),
+            (16, 12) => self.substitute_fixed::<16, 12>(x),
+            (18, 14) => self.substitute_fixed::<18, 14>(x),
+            _ => self.substitute(x),
+        }
+        true
+    }
+
+    /// The substitutions of [`DenseLu::solve_mut`] after the row swaps (`x` of length
+    /// `n`): forward with the unit L (its columns m.. are ±0 below the diagonal), each
+    /// column whole, its zeros on and above the diagonal leaving those entries as they
+    /// are; backward with U (the trailing rows diagonal, U's trailing columns ±0 above
+    /// it), multiplying by the pivots' reciprocals.
+    fn substitute(&self, x: &mut [f64]) {
+        let (n, m) = (self.n, self.m);
+        for (j, column) in self.lower.chunks_exact(n).enumerate().take(m) {
+            let xj = x[j];
+            for (xi, &l) in x.iter_mut().zip(column) {
                 *xi -= l * xj;
             }
         }
-        // Backward: the trailing rows are diagonal; U's trailing columns are ±0 above it.
-        for (i, xi) in x.iter_mut().enumerate().skip(m) {
-            *xi /= self.lu[i * n + i];
+        for (xi, &p) in x.iter_mut().zip(self.pivots()).skip(m) {
+            *xi /= p;
         }
-        for (j, column) in self.lu.chunks_exact(n).enumerate().take(m).rev() {
-            let (above, rest) = x.split_at_mut(j);
-            let xj = rest[0] * self.inverse_pivots[j];
-            rest[0] = xj;
-            for (xi, &u) in above.iter_mut().zip(column) {
+        let head = &mut x[..m];
+        for (j, column) in self.upper().chunks_exact(m.max(1)).enumerate().rev() {
+            let xj = head[j] * self.inverse_pivots()[j];
+            head[j] = xj;
+            for (xi, &u) in head.iter_mut().zip(column) {
                 *xi -= u * xj;
             }
         }
-        true
+    }
+
+    /// [`DenseLu::substitute`] for `n = N`, `m = M` known at compile time: the same
+    /// operations in the same order, on a copy of `x` on the stack.
+    fn substitute_fixed<const N: usize, const M: usize>(&self, x: &mut [f64]) {
+        let mut v = [0.0; N];
+        v.copy_from_slice(x);
+        for (j, column) in self.lower.chunks_exact(N).enumerate().take(M) {
+            let xj = v[j];
+            for (vi, &l) in v.iter_mut().zip(column) {
+                *vi -= l * xj;
+            }
+        }
+        for (vi, &p) in v.iter_mut().zip(self.pivots()).skip(M) {
+            *vi /= p;
+        }
+        // x_j into `x` as it is found (U's column j is zero from row j on, so `v`'s
+        // entry j is not touched again and need not be written).
+        x[M..].copy_from_slice(&v[M..]);
+        let mut head = [0.0; M];
+        head.copy_from_slice(&v[..M]);
+        for (j, column) in self.upper().chunks_exact(M).enumerate().rev() {
+            let xj = head[j] * self.inverse_pivots()[j];
+            x[j] = xj;
+            for (hi, &u) in head.iter_mut().zip(column) {
+                *hi -= u * xj;
+            }
+        }
     }
 
     /// Solves `Mᵀ x = b` in place (the adjoint: `gᵀM⁻¹v = xᵀv` for every `v` with one
@@ -192,13 +280,18 @@ impl DenseLu {
         if !self.invertible || b.len() != self.n {
             return false;
         }
-        let n = self.n;
+        let (n, m) = (self.n, self.m);
         let x = b.as_mut_slice();
-        for (i, column) in self.lu.chunks_exact(n).enumerate() {
-            let s: f64 = column[..i].iter().zip(&x[..i]).map(|(u, y)| u * y).sum();
-            x[i] = (x[i] - s) / column[i];
+        for i in 0..n {
+            let s: f64 = if i < m {
+                let column = &self.upper()[i * m..i * m + i];
+                column.iter().zip(&x[..i]).map(|(u, y)| u * y).sum()
+            } else {
+                0.0
+            };
+            x[i] = (x[i] - s) / self.pivots()[i];
         }
-        for (i, column) in self.lu.chunks_exact(n).enumerate().rev() {
+        for (i, column) in self.lower.chunks_exact(n).enumerate().take(m).rev() {
             let s: f64 = column[i + 1..]
                 .iter()
                 .zip(&x[i + 1..])
@@ -302,6 +395,10 @@ mod tests {
                         want[i]
                     );
                 }
+                // And it solves the system (the fixed-size passes at 14, 16 and 18).
+                let m = DMatrix::identity(n, n) + &j * c;
+                let r = &m * &got - &b;
+                assert!(r.amax() <= 1e-9 * b.amax(), "n {n}: residual {}", r.amax());
             }
         }
     }
