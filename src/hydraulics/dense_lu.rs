@@ -281,7 +281,9 @@ impl DenseLu {
 /// The row of the largest magnitude in column `column` from row `k` down (the first one
 /// of equal magnitudes), with the partial pivoting's swap applied to the first `m`
 /// columns of the column-major `n`-row array `a`; `None` when it is a trailing row
-/// (`≥ m`). Returns the pivot.
+/// (`≥ m`). Returns the pivot. (Inlined, so that the fixed sizes' searches and swaps
+/// have fixed bounds too.)
+#[inline(always)]
 fn pivot_row(n: usize, m: usize, k: usize, a: &mut [f64], swaps: &mut [usize]) -> Option<f64> {
     let column = &a[k * n..(k + 1) * n];
     let mut p = k;
