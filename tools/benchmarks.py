@@ -222,18 +222,27 @@ def work_precision(vvl, tmp, quick):
     rows = []
     # Radau at rtol 1e-3 does not finish in minutes here (its Newton fails and it
     # shrinks the step over and over), so its sweep starts at 1e-4.
-    for rtol in ([1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-4]):
+    radau_rtols = [1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-4]
+    radau_best = {}
+
+    def radau_point(rtol):
+        """One Radau run at `rtol` into radau_best (the faster one kept; a failure kept
+        and not retried)."""
+        if "failed" in radau_best.get(rtol, {}):
+            return
         out = os.path.join(tmp, f"radau{rtol}.csv")
         try:
             r = radau(rtol, out, timeout=180)
         except (subprocess.CalledProcessError, subprocess.TimeoutExpired) as e:
-            rows.append({"solver": "scipy Radau", "rtol": rtol, "failed": str(e)[:200]})
-            continue
-        rows.append({"solver": "scipy Radau", "rtol": rtol, "wall_s": r["wall_s"], "rhs": r["nfev"],
-                     "lu": r.get("nlu"), "error_deg": max_err(read_swing(out), ref_swing)})
-    # vvl's and diffsol's runs, three of each setting, alternate tolerance by tolerance:
-    # the host's speed drifts over minutes here, and the best of three taken minutes
-    # apart measured the drift as much as the solvers.
+            radau_best[rtol] = {"failed": str(e)[:200]}
+            return
+        if rtol not in radau_best or r["wall_s"] < radau_best[rtol]["wall_s"]:
+            radau_best[rtol] = {"wall_s": r["wall_s"], "rhs": r["nfev"], "lu": r.get("nlu"),
+                                "error_deg": max_err(read_swing(out), ref_swing)}
+    # Radau's, vvl's and diffsol's runs, three of each setting, alternate tolerance by
+    # tolerance: the host's speed drifts over minutes here, and the best of three taken
+    # minutes apart measured the drift as much as the solvers (Radau's single runs
+    # before the others once put Radau/vvl at 123x in one run and 72x in the next).
     rtols = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7] if not quick else [1e-3, 1e-4]
     vvl_methods = ["sdirk2", "esdirk3", "bdf"]
     vvl_settings = [(m, r) for m in vvl_methods for r in rtols]
@@ -245,6 +254,8 @@ def work_precision(vvl, tmp, quick):
     summary = os.path.join(tmp, "wp.json")
     stats = {}
     for _, rtol in itertools.product(range(3), rtols):
+        if rtol in radau_rtols:
+            radau_point(rtol)
         for method in vvl_methods:
             out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
             cmd = [vvl, "run", SCENE, "--out", summary, "--csv", out, "--set", f"sim.t_end_s={t_end}",
@@ -261,6 +272,8 @@ def work_precision(vvl, tmp, quick):
             best = ds_best[(method, rtol)]
             if "failed" in j or best is None or j["wall_s"] < best["wall_s"]:
                 ds_best[(method, rtol)] = j
+    for rtol in radau_rtols:
+        rows.append({"solver": "scipy Radau", "rtol": rtol, **radau_best[rtol]})
     for method, rtol in vvl_settings:
         st = stats[(method, rtol)]
         out = os.path.join(tmp, f"vvl{method}{rtol}.csv")
@@ -536,7 +549,7 @@ def main():
     L.append(f"Error: the largest swing-angle difference on the output grid from scipy Radau at rtol {ref['rtol']:g} "
              f"({ref['wall_s']:.1f} s wall, {ref['nfev']} right-hand sides). scipy integrates the same "
              "right-hand side through libvvl.so (src/ffi.rs), restarted at every mode command. Every wall "
-             "time is of the solve alone (best of 3 for vvl and diffsol, their runs alternating tolerance by "
+             "time is of the solve alone (best of 3 for Radau, vvl and diffsol, their runs alternating tolerance by "
              "tolerance; a vvl process adds its "
              f"start-up, {startup['table']:.2f} s with the table load: above). Right-hand sides include those "
              "of the difference Jacobians (diffsol's: two per column, its Jacobian-vector product). "
