@@ -25,7 +25,8 @@
 //! Jacobian retries with a fresh one, with a fresh one it halves `h`.
 //!
 //! **Ends of an advance.** The rest of the interval is split into equal steps no longer
-//! than the controller's `h` (as the DIRK methods do), the last one ends exactly at
+//! than the controller's `h` nor `h_max` (as the DIRK methods do; the stand-alone run's
+//! bound from its valve events, [`super::Dirk::h_max`]), the last one ends exactly at
 //! `t_end`; a step within 1e-9 of the current `h` keeps it (and the LU): the coupled
 //! run's calls of one mechanical step each go on on one `h`. The history is kept from
 //! call to call — the coupled run freezes θ and θ' over each call, so the formula sees

@@ -38,7 +38,9 @@
 //! the weighted RMS norm with
 //! `atol·scale_i + rtol·max(|y|, |y₁|)`; steps adapt with
 //! `h ← h·clamp(0.9·err^{−1/(q̂+1)}, 0.2, 5)`, q̂ the embedded order (growth below 30 %
-//! is not taken, so that the LU can be reused).
+//! is not taken, so that the LU can be reused), and never above [`Dirk::h_max`] (the
+//! stand-alone run's bound, half its shortest valve event: a step at rest otherwise grew
+//! over a whole event unseen).
 //!
 //! **Dense output** ([`Dirk::advance_dense`], [`DenseStep`]): between the ends of an
 //! accepted step the state is the cubic Hermite interpolant of `y₀, f(t₀, y₀), y₁,
