@@ -511,6 +511,7 @@ pub fn run_contact(
         events,
         commands: model.commands().to_vec(),
         stats: model.actuator.stats,
+        max_step_s: None,
         volume: model
             .actuator
             .circuit()

@@ -447,6 +447,10 @@ pub struct RunOutput {
     pub commands: Vec<Command>,
     /// Integrator statistics.
     pub stats: Stats,
+    /// The longest integrator step the run allowed (s): the stand-alone run's bound,
+    /// half its table load's shortest valve event (`TableLoad::longest_step`); `None`
+    /// for the contact run, whose calls are one mechanical step each.
+    pub max_step_s: Option<f64>,
     /// Oil volume balance at the end.
     pub volume: VolumeBalance,
     /// Set when the run stopped early.

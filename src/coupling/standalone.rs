@@ -289,6 +289,7 @@ pub fn run(setup: &RunSetup, load: &TableLoad, progress: &mut dyn FnMut(f64) -> 
         events,
         commands: clock.commands().to_vec(),
         stats,
+        max_step_s: integrator.h_max.is_finite().then_some(integrator.h_max),
         volume: circuit.volume_balance(y.as_slice()),
         divergence,
         rows: Vec::new(),

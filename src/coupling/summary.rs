@@ -150,6 +150,10 @@ pub struct IntegratorReport {
     pub method: &'static str,
     /// Relative tolerance.
     pub rtol: f64,
+    /// The longest step the run allowed (s; the table load's bound, half its shortest
+    /// valve event); null for the contact load, whose integrator calls are one
+    /// mechanical step each.
+    pub max_step_s: Option<f64>,
     /// Counters.
     #[serde(flatten)]
     pub stats: Stats,
@@ -393,6 +397,7 @@ pub fn summarise(setup: &RunSetup, out: &RunOutput) -> Summary {
         integrator: IntegratorReport {
             method: setup.integrator.method.name(),
             rtol: setup.integrator.rtol,
+            max_step_s: out.max_step_s,
             stats: out.stats,
         },
         mechanism: None,

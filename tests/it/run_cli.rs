@@ -47,6 +47,10 @@ fn summary_json_has_the_documented_keys() {
     assert_eq!(sw[1]["reached"], false);
     assert!(sw[1]["response_s"].is_null());
     assert!(s["integrator"]["steps"].as_u64().unwrap() > 100);
+    // The table load's step bound: half the shortest valve event, the low lift's 160° of
+    // crank at 2000 rpm (13.35 ms).
+    let max_step = s["integrator"]["max_step_s"].as_f64().unwrap();
+    assert!((max_step - 6.675e-3).abs() < 1e-6, "{max_step}");
     assert_eq!(s["status"], "completed");
 }
 
