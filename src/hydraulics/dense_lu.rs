@@ -112,7 +112,7 @@ impl DenseLu {
             (14, 10) => eliminate_fixed::<14, 10>(&mut a, &mut swaps),
             (16, 12) => eliminate_fixed::<16, 12>(&mut a, &mut swaps),
             (18, 14) => eliminate_fixed::<18, 14>(&mut a, &mut swaps),
-            _ => eliminate(n, m, &mut a, &mut swaps),
+            _ => eliminate(n, m, &mut a, &mut swaps, &mut vec![0.0; n]),
         }?;
         for k in m..n {
             let pivot = a[k * n + k];
@@ -176,63 +176,41 @@ impl DenseLu {
             x.swap(k, p);
         }
         // The circuit's sizes with loops of fixed length (unrolled, no aliasing checks
-        // against the vector's heap buffer); any other size the same arithmetic with
-        // loops of run-time length.
+        // against the vector's heap buffer); any other size (the tests', the full
+        // elimination's) the same code with run-time lengths and scratch on the heap.
         match (n, m) {
             (14, 10) => self.substitute_fixed::<14, 10>(x),
             (16, 12) => self.substitute_fixed::<16, 12>(x),
             (18, 14) => self.substitute_fixed::<18, 14>(x),
-            _ => self.substitute(x),
+            _ => self.substitute(n, m, x, &mut vec![0.0; n], &mut vec![0.0; m]),
         }
         true
     }
 
     /// The substitutions of [`DenseLu::solve_mut`] after the row swaps (`x` of length
-    /// `n`): forward with the unit L (its columns m.. are ±0 below the diagonal), each
-    /// column whole, its zeros on and above the diagonal leaving those entries as they
-    /// are; backward with U (the trailing rows diagonal, U's trailing columns ±0 above
-    /// it), multiplying by the pivots' reciprocals.
-    fn substitute(&self, x: &mut [f64]) {
-        let (n, m) = (self.n, self.m);
-        for (j, column) in self.lower.chunks_exact(n).enumerate().take(m) {
-            let xj = x[j];
-            for (xi, &l) in x.iter_mut().zip(column) {
-                *xi -= l * xj;
-            }
-        }
-        for (xi, &p) in x.iter_mut().zip(self.pivots()).skip(m) {
-            *xi /= p;
-        }
-        let head = &mut x[..m];
-        for (j, column) in self.upper().chunks_exact(m.max(1)).enumerate().rev() {
-            let xj = head[j] * self.inverse_pivots()[j];
-            head[j] = xj;
-            for (xi, &u) in head.iter_mut().zip(column) {
-                *xi -= u * xj;
-            }
-        }
-    }
-
-    /// [`DenseLu::substitute`] for `n = N`, `m = M` known at compile time: the same
-    /// operations in the same order, on a copy of `x` on the stack.
-    fn substitute_fixed<const N: usize, const M: usize>(&self, x: &mut [f64]) {
-        let mut v = [0.0; N];
+    /// `n`), through the scratch `v` (`n` long) and `head` (`m` long): forward with the
+    /// unit L (its columns m.. are ±0 below the diagonal), each column whole, its zeros
+    /// on and above the diagonal leaving those entries as they are; backward with U (the
+    /// trailing rows diagonal, U's trailing columns ±0 above it), multiplying by the
+    /// pivots' reciprocals, each `x_j` written to `x` as it is found (U's column j is
+    /// zero from row j on, so `head`'s entry j is not touched again). Inlined: called
+    /// with the circuit's sizes as constants ([`DenseLu::substitute_fixed`]) every pass
+    /// has a fixed length and unrolls on the stack.
+    #[inline(always)]
+    fn substitute(&self, n: usize, m: usize, x: &mut [f64], v: &mut [f64], head: &mut [f64]) {
         v.copy_from_slice(x);
-        for (j, column) in self.lower.chunks_exact(N).enumerate().take(M) {
+        for (j, column) in self.lower.chunks_exact(n).enumerate().take(m) {
             let xj = v[j];
             for (vi, &l) in v.iter_mut().zip(column) {
                 *vi -= l * xj;
             }
         }
-        for (vi, &p) in v.iter_mut().zip(self.pivots()).skip(M) {
+        for (vi, &p) in v.iter_mut().zip(self.pivots()).skip(m) {
             *vi /= p;
         }
-        // x_j into `x` as it is found (U's column j is zero from row j on, so `v`'s
-        // entry j is not touched again and need not be written).
-        x[M..].copy_from_slice(&v[M..]);
-        let mut head = [0.0; M];
-        head.copy_from_slice(&v[..M]);
-        for (j, column) in self.upper().chunks_exact(M).enumerate().rev() {
+        x[m..].copy_from_slice(&v[m..]);
+        head.copy_from_slice(&v[..m]);
+        for (j, column) in self.upper().chunks_exact(m.max(1)).enumerate().rev() {
             let xj = head[j] * self.inverse_pivots()[j];
             x[j] = xj;
             for (hi, &u) in head.iter_mut().zip(column) {
@@ -241,13 +219,18 @@ impl DenseLu {
         }
     }
 
+    /// [`DenseLu::substitute`] for `n = N`, `m = M` known at compile time, its scratch
+    /// on the stack.
+    fn substitute_fixed<const N: usize, const M: usize>(&self, x: &mut [f64]) {
+        self.substitute(N, M, x, &mut [0.0; N], &mut [0.0; M]);
+    }
+
     /// Solves `Mᵀ x = b` in place (the adjoint: `gᵀM⁻¹v = xᵀv` for every `v` with one
     /// solve for `g`); false when `M` is singular. `Mᵀ = Uᵀ·Lᵀ·P`: forward substitution
     /// with `Uᵀ`, back substitution with the unit `Lᵀ` (each a dot product with a
-    /// stored column), then the row swaps undone in reverse order. Over the whole
-    /// matrix: the trailing block's stored entries are the full elimination's (module
-    /// docs), and the adjoint is solved once per factorisation, so there is no shortcut
-    /// to take.
+    /// stored column), then the row swaps undone in reverse order. The trailing block
+    /// (module docs) needs no work: its rows of `Uᵀ` are the pivots alone and its
+    /// columns of `L` are zero below the diagonal.
     pub fn solve_transpose_mut(&self, b: &mut DVector<f64>) -> bool {
         if !self.invertible || b.len() != self.n {
             return false;
@@ -308,9 +291,20 @@ fn pivot_row(n: usize, m: usize, k: usize, a: &mut [f64], swaps: &mut [usize]) -
 /// The elimination of [`DenseLu::factor`] in place on the column-major `n × n` array
 /// `a`, its row swaps into `swaps`: whether every pivot of the first `m` columns is
 /// nonzero and finite, or `None` when a trailing row would be a pivot. Step `k` scales
-/// column `k` below the diagonal into `L`'s multipliers `l_r = a_rk / a_kk` and
-/// subtracts `l_r·a_kc` from every entry below row `k` of each later column `c < m`.
-fn eliminate(n: usize, m: usize, a: &mut [f64], swaps: &mut [usize]) -> Option<bool> {
+/// column `k` below the diagonal into `L`'s multipliers `l_r = a_rk / a_kk`, copies
+/// them into `multipliers` (`n` long) with zeros on and above the diagonal, and
+/// subtracts `l_r·a_kc` from each later column `c < m` whole (the zeros leave the
+/// entries on and above the diagonal as they are: `x − 0·u = x`), so that every update
+/// has the same length. Inlined: called with the circuit's sizes as constants
+/// ([`eliminate_fixed`]) the updates have fixed lengths and unroll.
+#[inline(always)]
+fn eliminate(
+    n: usize,
+    m: usize,
+    a: &mut [f64],
+    swaps: &mut [usize],
+    multipliers: &mut [f64],
+) -> Option<bool> {
     let mut invertible = true;
     for k in 0..m {
         let pivot = pivot_row(n, m, k, a, swaps)?;
@@ -320,14 +314,18 @@ fn eliminate(n: usize, m: usize, a: &mut [f64], swaps: &mut [usize]) -> Option<b
         }
         let inv = 1.0 / pivot;
         let (head, tail) = a.split_at_mut((k + 1) * n);
-        let multipliers = &mut head[k * n + k + 1..];
-        for l in multipliers.iter_mut() {
-            *l *= inv;
+        for (r, (l, x)) in multipliers.iter_mut().zip(&mut head[k * n..]).enumerate() {
+            if r > k {
+                *x *= inv;
+                *l = *x;
+            } else {
+                *l = 0.0;
+            }
         }
         for later in tail.chunks_exact_mut(n).take(m - k - 1) {
             let u = later[k];
             if u != 0.0 {
-                for (x, &l) in later[k + 1..].iter_mut().zip(&*multipliers) {
+                for (x, &l) in later.iter_mut().zip(&*multipliers) {
                     *x -= l * u;
                 }
             }
@@ -336,42 +334,13 @@ fn eliminate(n: usize, m: usize, a: &mut [f64], swaps: &mut [usize]) -> Option<b
     Some(invertible)
 }
 
-/// [`eliminate`] for `n = N`, `m = M` known at compile time: each later column updated
-/// whole with the multipliers' column (zero on and above the diagonal, so the entries
-/// there are left as they are: `x − 0·u = x`), every update the same fixed length; the
-/// same operations on the entries below the diagonal in the same order.
+/// [`eliminate`] for `n = N`, `m = M` known at compile time, its multipliers on the
+/// stack.
 fn eliminate_fixed<const N: usize, const M: usize>(
     a: &mut [f64],
     swaps: &mut [usize],
 ) -> Option<bool> {
-    let mut invertible = true;
-    let mut multipliers = [0.0; N];
-    for k in 0..M {
-        let pivot = pivot_row(N, M, k, a, swaps)?;
-        if pivot == 0.0 || !pivot.is_finite() {
-            invertible = false;
-            continue;
-        }
-        let inv = 1.0 / pivot;
-        let (head, tail) = a.split_at_mut((k + 1) * N);
-        for (r, (l, x)) in multipliers.iter_mut().zip(&mut head[k * N..]).enumerate() {
-            if r > k {
-                *x *= inv;
-                *l = *x;
-            } else {
-                *l = 0.0;
-            }
-        }
-        for later in tail.chunks_exact_mut(N).take(M - k - 1) {
-            let u = later[k];
-            if u != 0.0 {
-                for (x, &l) in later.iter_mut().zip(&multipliers) {
-                    *x -= l * u;
-                }
-            }
-        }
-    }
-    Some(invertible)
+    eliminate(N, M, a, swaps, &mut [0.0; N])
 }
 
 #[cfg(test)]
