@@ -31,24 +31,15 @@ impl Orifice {
         0.5 * rho * (self.re_critical * nu / (self.cd * dh)).powi(2)
     }
 
-    /// Flow (m³/s) and its derivative dQ/dΔp for area `a` (m²) and `dp` (Pa).
+    /// Flow (m³/s) and its derivative dQ/dΔp for area `a` (m²) and `dp` (Pa), for an oil
+    /// of density `rho` and kinematic viscosity `nu` ([`OrificeLaw::flow`]).
     pub fn flow(&self, a: f64, dp: f64, rho: f64, nu: f64) -> (f64, f64) {
-        if a <= 0.0 {
-            return (0.0, 0.0);
-        }
-        let pc = self.p_critical(a, rho, nu);
-        let k = self.cd * a * (2.0 / rho).sqrt();
-        let s = dp * dp + pc * pc;
-        let quarter = s.sqrt().sqrt(); // s^{1/4} (sqrt is far cheaper than powf)
-        let q = k * dp / quarter;
-        // d/dΔp [Δp (Δp²+pc²)^(-1/4)] = (Δp²+pc²)^(-5/4) (Δp²/2 + pc²)
-        let dq = k * (0.5 * dp * dp + pc * pc) / (s * quarter);
-        (q, dq)
+        self.law(rho, nu).flow(a, dp)
     }
 }
 
-/// An [`Orifice`]'s law for one oil (density and viscosity folded in): the same flow
-/// as [`Orifice::flow`] with its per-oil constants taken once. With
+/// An [`Orifice`]'s law for one oil (density and viscosity folded in): its per-oil
+/// constants taken once (the circuit keeps one per run). With
 /// `d_h = √(4A/π)`, `p_cr = ½ρ(Re_cr·ν/(C_d·d_h))² = c_cr/A`, `c_cr = ½ρ(Re_cr·ν/C_d)²·π/4`
 /// (the hydraulic diameter's floor of 1 nm an area's floor of `π/4·10⁻¹⁸ m²`), and
 /// `Q = C_d√(2/ρ)·A·Δp/(Δp² + p_cr²)^¼`: no square root of the area and one division
@@ -78,16 +69,21 @@ impl Orifice {
 }
 
 impl OrificeLaw {
-    /// Flow (m³/s) and its derivative dQ/dΔp for area `a` (m²) and `dp` (Pa), as
-    /// [`Orifice::flow`].
+    /// The transition pressure p_cr (Pa) for area `a` (m²): [`Orifice::p_critical`].
+    pub fn p_critical(&self, a: f64) -> f64 {
+        self.pc_area / a.max(AREA_FLOOR_M2)
+    }
+
+    /// Flow (m³/s) and its derivative dQ/dΔp for area `a` (m²) and `dp` (Pa).
     pub fn flow(&self, a: f64, dp: f64) -> (f64, f64) {
         if a <= 0.0 {
             return (0.0, 0.0);
         }
-        let pc = self.pc_area / a.max(AREA_FLOOR_M2);
+        let pc = self.p_critical(a);
         let k = self.k * a;
         let s = dp * dp + pc * pc;
-        let quarter = s.sqrt().sqrt();
+        let quarter = s.sqrt().sqrt(); // s^{1/4} (sqrt is far cheaper than powf)
+        // d/dΔp [Δp (Δp²+pc²)^(-1/4)] = (Δp²+pc²)^(-5/4) (Δp²/2 + pc²)
         (
             k * dp / quarter,
             k * (0.5 * dp * dp + pc * pc) / (s * quarter),
@@ -100,25 +96,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_oils_law_is_the_orifices_flow() {
+    fn the_oils_critical_pressure_is_the_hydraulic_diameters() {
+        // c_cr/A against ½ρ(Re_cr·ν/(C_d·d_h))² with d_h = √(4A/π) (floored at 1 nm),
+        // below and above the floor.
         let o = Orifice::default();
         for (rho, nu) in [(860.0, 12e-6), (870.0, 60e-6), (850.0, 6e-6)] {
             let law = o.law(rho, nu);
             for a in [1e-22, 1e-18, 1e-12, 1e-9, 1e-7, 3e-6] {
-                for dp in [-3e5, -50.0, -1e-3, 0.0, 3.0, 400.0, 2e5] {
-                    let (want, dwant) = o.flow(a, dp, rho, nu);
-                    let (got, dgot) = law.flow(a, dp);
-                    assert!(
-                        (got - want).abs() <= 1e-14 * want.abs(),
-                        "{a} {dp}: {got} vs {want}"
-                    );
-                    assert!(
-                        (dgot - dwant).abs() <= 1e-14 * dwant.abs(),
-                        "{a} {dp}: {dgot} vs {dwant}"
-                    );
-                }
+                let (got, want) = (law.p_critical(a), o.p_critical(a, rho, nu));
+                assert!((got - want).abs() <= 1e-14 * want, "{a}: {got} vs {want}");
             }
             assert_eq!(law.flow(0.0, 1e5), (0.0, 0.0));
+            assert_eq!(o.flow(1e-7, 3e4, rho, nu), law.flow(1e-7, 3e4));
         }
     }
 
