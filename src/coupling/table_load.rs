@@ -66,6 +66,39 @@ fn interpolate(v: &[f64], start: f64, step: f64, x: f64) -> f64 {
     }
 }
 
+/// Where crank angle `phi` falls on a lock cycle's sample grid: the angle past the
+/// cycle's first sample, reduced to [0, [`CYCLE_RAD`]), and the sample below it.
+#[derive(Clone, Copy)]
+struct GridPoint {
+    rel: f64,
+    u: f64,
+    k: usize,
+}
+
+impl GridPoint {
+    fn new(c: &LockCycle, n: usize, phi: f64) -> Self {
+        let rel = (phi - c.crank0).rem_euclid(CYCLE_RAD);
+        let u = rel / c.crank_step;
+        let k = (u.floor() as usize).min(n - 1);
+        GridPoint { rel, u, k }
+    }
+}
+
+/// A lock cycle's curve `v` (of `n ≥ 1` samples) at grid point `g`: linear between
+/// samples, and between the last sample and the first one a cycle later (periodic over
+/// [`CYCLE_RAD`]).
+fn periodic_at(c: &LockCycle, v: &[f64], g: GridPoint) -> f64 {
+    let (n, k) = (v.len(), g.k);
+    if k + 1 < n {
+        v[k] + (g.u - k as f64) * (v[k + 1] - v[k])
+    } else {
+        // From the last sample to the first one, one cycle after it.
+        let span = CYCLE_RAD - k as f64 * c.crank_step;
+        let f = ((g.rel - k as f64 * c.crank_step) / span).clamp(0.0, 1.0);
+        v[k] + f * (v[0] - v[k])
+    }
+}
+
 /// A lock cycle's curve `v` at crank angle `phi`: periodic over [`CYCLE_RAD`], linear
 /// between samples (and between the last sample and the first one a cycle later).
 fn periodic(c: &LockCycle, v: &[f64], phi: f64) -> f64 {
@@ -73,17 +106,7 @@ fn periodic(c: &LockCycle, v: &[f64], phi: f64) -> f64 {
     if n == 0 {
         return 0.0;
     }
-    let rel = (phi - c.crank0).rem_euclid(CYCLE_RAD);
-    let u = rel / c.crank_step;
-    let k = (u.floor() as usize).min(n - 1);
-    if k + 1 < n {
-        v[k] + (u - k as f64) * (v[k + 1] - v[k])
-    } else {
-        // From the last sample to the first one, one cycle after it.
-        let span = CYCLE_RAD - k as f64 * c.crank_step;
-        let f = ((rel - k as f64 * c.crank_step) / span).clamp(0.0, 1.0);
-        v[k] + f * (v[0] - v[k])
-    }
+    periodic_at(c, v, GridPoint::new(c, n, phi))
 }
 
 impl TableLoad {
@@ -119,8 +142,19 @@ impl TableLoad {
     fn cycle_value(&self, t: f64, h: f64, pick: impl Fn(&LockCycle) -> &[f64]) -> f64 {
         let phi = self.crank.angle(t);
         let (a, b, w) = self.bracket(h);
-        let va = periodic(a, pick(a), phi);
-        let vb = periodic(b, pick(b), phi);
+        let (pa, pb) = (pick(a), pick(b));
+        // The lock cycles are sampled on one crank grid (one engine, one mechanical
+        // step): the angle is reduced onto it once for both.
+        let (va, vb) = if !pa.is_empty()
+            && pa.len() == pb.len()
+            && a.crank0 == b.crank0
+            && a.crank_step == b.crank_step
+        {
+            let g = GridPoint::new(a, pa.len(), phi);
+            (periodic_at(a, pa, g), periodic_at(b, pb, g))
+        } else {
+            (periodic(a, pa, phi), periodic(b, pb, phi))
+        };
         va + w * (vb - va)
     }
 
@@ -304,5 +338,27 @@ mod tests {
         assert!((l.torque(t, 0.0, 10.0) + 0.1 * f * 10e-3).abs() < 1e-9);
         assert!((l.torque(t, 0.0, -10.0) - 0.1 * f * 10e-3).abs() < 1e-9);
         assert_eq!(l.torque(t, 0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn cycles_on_one_grid_and_on_two_give_the_same_force() {
+        // The shared grid's shortcut (one angle reduction for both cycles) is each
+        // cycle's own interpolation to the bit; cycles sampled on different grids
+        // (another number of samples) take the general path and agree to rounding.
+        let l = load();
+        let mut mixed = load();
+        mixed.locks[1] = cycle(10e-3, 400.0, 1440);
+        for k in 0..500 {
+            let t = 1e-4 * k as f64 + 3e-6;
+            for h in [8.5e-3, 10e-3, 11.3e-3] {
+                let (a, b, w) = l.bracket(h);
+                let phi = l.crank.angle(t);
+                let va = periodic(a, &a.force_n, phi);
+                let vb = periodic(b, &b.force_n, phi);
+                assert_eq!(l.force(t, h), va + w * (vb - va), "t {t}, h {h}");
+                // The finer cycle follows the same curve, up to its chords' sag.
+                assert!((mixed.force(t, h) - l.force(t, h)).abs() < 0.02, "t {t}, h {h}");
+            }
+        }
     }
 }

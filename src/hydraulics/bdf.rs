@@ -44,7 +44,7 @@ use nalgebra::DVector;
 use super::dense_lu::DenseLu;
 use super::ode::{
     DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, absolute_tolerances,
-    next_step,
+    add_scaled, next_step,
 };
 
 /// The tolerances and limits of a BDF advance (from [`super::Dirk`]'s).
@@ -254,15 +254,6 @@ impl History {
         }
         self.h *= factor;
         self.equal_steps = 0;
-    }
-}
-
-/// `out += a·x` over the vectors' slices (nalgebra's `axpy` and `+=` go through its
-/// generic element loops, which cost more than these short vectors' arithmetic; the
-/// result is theirs to the bit: `a·x + out`, with `1·x = x` and `−1·x = −x` exact).
-fn add_scaled(out: &mut DVector<f64>, a: f64, x: &DVector<f64>) {
-    for (o, &v) in out.as_mut_slice().iter_mut().zip(x.as_slice()) {
-        *o += a * v;
     }
 }
 

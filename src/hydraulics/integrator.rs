@@ -63,7 +63,7 @@ use super::bdf::{self, History};
 use super::dense_lu::DenseLu;
 use super::ode::{
     DenseStep, Extrema, IntegratorError, KeptJacobian, OdeSystem, Stats, absolute_tolerances,
-    next_step,
+    add_scaled, next_step,
 };
 
 /// The DIRK method.
@@ -431,13 +431,13 @@ impl Dirk {
             // last accepted step's last K for the first stage.
             base.copy_from(y);
             for (j, k) in ks.iter().enumerate().take(i) {
-                base.axpy(h * tab.a[i][j], k, 1.0);
+                add_scaled(base, h * tab.a[i][j], k);
             }
             z.copy_from(base);
             if i > 0 {
-                z.axpy(hg, &ks[i - 1], 1.0);
+                add_scaled(z, hg, &ks[i - 1]);
             } else if let Some(f0) = last_k.as_ref() {
-                z.axpy(hg, f0, 1.0);
+                add_scaled(z, hg, f0);
             }
             let mut converged = false;
             let mut previous: Option<f64> = None;
@@ -512,8 +512,8 @@ impl Dirk {
             y1.copy_from(y);
             raw.fill(0.0);
             for (i, k) in ks.iter().enumerate().take(stages) {
-                y1.axpy(h * tab.b[i], k, 1.0);
-                raw.axpy(h * (tab.b[i] - tab.b_hat[i]), k, 1.0);
+                add_scaled(y1, h * tab.b[i], k);
+                add_scaled(raw, h * (tab.b[i] - tab.b_hat[i]), k);
             }
             err.copy_from(raw);
             if !lu.solve_mut(err) {

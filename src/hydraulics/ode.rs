@@ -267,6 +267,15 @@ impl DenseStep<'_> {
     }
 }
 
+/// `out += a·x` over the vectors' slices (nalgebra's `axpy` and `+=` go through its
+/// generic element loops, which cost more than these short vectors' arithmetic; the
+/// result is theirs to the bit: `a·x + out`, with `1·x = x` and `−1·x = −x` exact).
+pub(super) fn add_scaled(out: &mut DVector<f64>, a: f64, x: &DVector<f64>) {
+    for (o, &v) in out.as_mut_slice().iter_mut().zip(x.as_slice()) {
+        *o += a * v;
+    }
+}
+
 /// The integrators' test problems with known solutions.
 #[cfg(test)]
 pub(super) mod problems {
