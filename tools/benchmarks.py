@@ -341,7 +341,7 @@ def fitted_wall(points):
     """A least-squares line log(wall) = a + b·log(error) through a solver's measured
     points: its wall time at an error as a function, with the error range it was fitted
     over (None for fewer than three points). One tolerance's largest error scatters by
-    about a factor 2 on this circuit (docs/development.md), so a ratio of two such lines
+    about a factor 2 on this circuit (docs/performance-log.md), so a ratio of two such lines
     says more than a ratio of two interpolated points."""
     pts = [(e, t) for e, t in points if e > 0 and t > 0]
     if len(pts) < 3:

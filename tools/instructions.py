@@ -3,7 +3,7 @@
 move with the host.
 
 Wall times on this machine move by 30-50 % between runs and between hours (docs/
-development.md, *What the figures say*); the number of instructions a run executes does
+performance-log.md, *What the figures say*); the number of instructions a run executes does
 not. This tool runs three fixed workloads under valgrind's callgrind and prints, for
 each, the instructions in total, per simulated second, and the inclusive share of the
 parts that matter:

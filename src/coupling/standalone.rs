@@ -14,7 +14,7 @@
 //! responses the same on the grid). The error at a tolerance is then the error
 //! control's alone: the rows no longer cap the steps, and at rtol 1e-4 the swing's
 //! largest error from a tight reference grew from 2.4e-4° to 1.2e-3°
-//! (docs/development.md). Without it, and always with `control.advance_when_held` (a row
+//! (docs/performance-log.md). Without it, and always with `control.advance_when_held` (a row
 //! may move the next command to its own time, which the integrator must not have
 //! passed), it stops at every row. After each row it checks the limits (finite state, chamber pressures below `max_pressure`) and a
 //! violation ends the run with a [`Divergence`](super::Divergence) naming the quantity, where, and when;

@@ -22,7 +22,7 @@
 //! compile-time one: the passes unroll into straight vector code on a copy of `x` on
 //! the stack. A solve took 180 → 77 ns at 14 states and 185 → 157 ns at 16 (a
 //! micro-benchmark against the version with passes of varying length, alternated), and
-//! the coupled run's hydraulics 30 % fewer instructions (docs/development.md). The
+//! the coupled run's hydraulics 30 % fewer instructions (docs/performance-log.md). The
 //! elimination does the same at those sizes: each later column updated whole with the
 //! multipliers' column, zero on and above the diagonal (13 % fewer instructions per
 //! factorisation). Tested against nalgebra's on random matrices, for the fixed and the

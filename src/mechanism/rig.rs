@@ -40,7 +40,7 @@ pub const KINEMATIC_MASS: f64 = 1.0;
 /// approach of two bodies in the reference, the valve landing on its seat at 1.24 m/s,
 /// so no contact can close unseen within a step. Measured: the reference's contact,
 /// every-switch and table-load CSVs are bit for bit the same as with rapier's 20 mm,
-/// and a study sample costs 2.3 % fewer instructions (docs/development.md, *Fewer
+/// and a study sample costs 2.3 % fewer instructions (docs/performance-log.md, *Fewer
 /// solver rows*).
 pub const PREDICTION_DISTANCE_M: f64 = 5e-4;
 

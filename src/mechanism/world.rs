@@ -22,7 +22,7 @@
 //! second joint on the sprag cam that has only its angular motor (no positional rows,
 //! which would repeat the hinge's). Each row removed is one fewer in every one of the
 //! solver's 16 passes per step: with the valve head's single contact point (below) the
-//! rapier step costs 18 % fewer instructions (docs/development.md, *Fewer solver
+//! rapier step costs 18 % fewer instructions (docs/performance-log.md, *Fewer solver
 //! rows*).
 //!
 //! Colliders and contact pairs ([`Pair`]; collision groups let each collider touch only

@@ -75,7 +75,7 @@ fn samples_csv(samples: &[Sample], rows: &[MechanismRow]) -> String {
     // Written straight into one buffer, each number formatted once ([`push_cell`]): the
     // fields are numbers, 0/1, mode names and column names, none of which needs
     // quoting, so this is what the `csv` crate writes for them (the run's CSV was 10–15 %
-    // of a run's process time through a String per cell; docs/development.md).
+    // of a run's process time through a String per cell; docs/performance-log.md).
     let mut out: Vec<u8> = Vec::with_capacity(64 + samples.len() * 24 * header.len());
     out.extend_from_slice(header.join(",").as_bytes());
     out.push(b'\n');
