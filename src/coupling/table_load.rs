@@ -357,7 +357,10 @@ mod tests {
                 let vb = periodic(b, &b.force_n, phi);
                 assert_eq!(l.force(t, h), va + w * (vb - va), "t {t}, h {h}");
                 // The finer cycle follows the same curve, up to its chords' sag.
-                assert!((mixed.force(t, h) - l.force(t, h)).abs() < 0.02, "t {t}, h {h}");
+                assert!(
+                    (mixed.force(t, h) - l.force(t, h)).abs() < 0.02,
+                    "t {t}, h {h}"
+                );
             }
         }
     }

@@ -130,8 +130,12 @@ pub struct History {
     equal_steps: usize,
     /// Whether the differences hold a history (false: restart at order 1).
     valid: bool,
-    /// LU of `I − cJ` and its `c`, with the Jacobian generation it was made from.
-    lu: Option<(f64, u64, DenseLu)>,
+    /// The `c` of the LU of `I − cJ` in `lu` and the Jacobian generation it was made
+    /// from; `None` when there is no valid one.
+    lu_key: Option<(f64, u64)>,
+    /// The LU of `I − cJ` (valid while `lu_key` is set; its buffers kept for the next
+    /// factorisation otherwise).
+    lu: Option<DenseLu>,
     y_pred: DVector<f64>,
     psi: DVector<f64>,
     dd: DVector<f64>,
@@ -160,6 +164,7 @@ impl History {
             h_next: 0.0,
             equal_steps: 0,
             valid: false,
+            lu_key: None,
             lu: None,
             y_pred: v(),
             psi: v(),
@@ -192,7 +197,7 @@ impl History {
         self.d[1] *= h;
         (self.order, self.h, self.h_next) = (1, h, h);
         self.equal_steps = 0;
-        self.lu = None;
+        self.lu_key = None;
         self.valid = true;
     }
 
@@ -205,7 +210,7 @@ impl History {
     /// Forgets the history: the next step restarts at order 1.
     pub fn reset(&mut self) {
         self.valid = false;
-        self.lu = None;
+        self.lu_key = None;
     }
 
     /// Re-interpolates the differences of order `≤ k` from the step `h` to `factor·h`:
@@ -495,14 +500,15 @@ fn solve<S: OdeSystem>(
             fresh = true;
         }
         let generation = jac.generation;
-        if b.lu
-            .as_ref()
-            .is_none_or(|(lc, lg, _)| *lc != c || *lg != generation)
-        {
-            b.lu = Some((c, generation, DenseLu::shifted(1.0, -c, &jac.j)));
+        if b.lu_key != Some((c, generation)) {
+            match &mut b.lu {
+                Some(lu) => lu.reshift(1.0, -c, &jac.j),
+                None => b.lu = Some(DenseLu::shifted(1.0, -c, &jac.j)),
+            }
+            b.lu_key = Some((c, generation));
             stats.lu_decompositions += 1;
         }
-        let Some((_, _, lu)) = &b.lu else {
+        let Some(lu) = &b.lu else {
             return (false, 0);
         };
         b.y1.copy_from(&b.y_pred);

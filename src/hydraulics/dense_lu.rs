@@ -73,54 +73,77 @@ impl DenseLu {
     /// Factorises `c₀·I + c₁·J` (`I` the identity of `j`'s size): the Newton matrix
     /// without forming it first.
     pub fn shifted(c0: f64, c1: f64, j: &DMatrix<f64>) -> Self {
+        let mut lu = Self {
+            n: 0,
+            m: 0,
+            lower: Vec::new(),
+            u: Vec::new(),
+            swaps: Vec::new(),
+            invertible: false,
+        };
+        lu.reshift(c0, c1, j);
+        lu
+    }
+
+    /// [`DenseLu::shifted`] in this factorisation's buffers (the integrators refactorise
+    /// at every change of step: no allocation then). The same result to the bit.
+    pub fn reshift(&mut self, c0: f64, c1: f64, j: &DMatrix<f64>) {
         let n = j.nrows();
         // nalgebra stores J column by column, as the factorisation does.
         let columns = j.as_slice();
-        let build = || {
-            let mut lu: Vec<f64> = columns.iter().map(|&v| c1 * v).collect();
-            for k in 0..n {
-                lu[k * n + k] += c0;
-            }
-            lu
-        };
         // The trailing columns of J that are zero: there M is c₀ times the identity.
         let m = columns
             .chunks_exact(n)
             .rposition(|column| column.iter().any(|&v| v != 0.0))
             .map_or(0, |c| c + 1);
-        let shortcut = (m < n).then(|| Self::factor(n, m, build())).flatten();
-        match shortcut.or_else(|| Self::factor(n, n, build())) {
-            Some(lu) => lu,
-            None => unreachable!("with m = n no row is a trailing one, so none is refused"),
+        if m < n && self.factor(n, m, c0, c1, columns) {
+            return;
+        }
+        if !self.factor(n, n, c0, c1, columns) {
+            unreachable!("with m = n no row is a trailing one, so none is refused");
         }
     }
 
-    /// Factorises the column-major `n × n` matrix `a` whose columns `m..n` are multiples
-    /// of identity columns (module docs; `m = n`: any matrix, the full elimination), or
-    /// `None` when a row `≥ m` would be a pivot (then the full elimination is needed).
+    /// Factorises the column-major `n × n` matrix `c₀·I + c₁·J` (`J`'s columns
+    /// `columns`) into `self`, whose columns `m..n` are multiples of identity columns
+    /// (module docs; `m = n`: any matrix, the full elimination); false when a row `≥ m`
+    /// would be a pivot (then the full elimination is needed).
     ///
     /// Right-looking elimination by columns: step `k` scales column `k` below the
     /// diagonal into `L`'s multipliers `l_r = a_rk / a_kk`, then subtracts `l_r·a_kc`
     /// from every entry below row `k` of each later column `c < m` — contiguous runs,
     /// and each entry receives the same operations in the same order as in a row-by-row
     /// elimination.
-    fn factor(n: usize, m: usize, mut a: Vec<f64>) -> Option<Self> {
-        let mut swaps: Vec<usize> = (0..n).collect();
+    fn factor(&mut self, n: usize, m: usize, c0: f64, c1: f64, columns: &[f64]) -> bool {
+        let a = &mut self.lower;
+        a.clear();
+        a.extend(columns.iter().map(|&v| c1 * v));
+        for k in 0..n {
+            a[k * n + k] += c0;
+        }
+        let swaps = &mut self.swaps;
+        swaps.clear();
+        swaps.extend(0..n);
         // The circuit's sizes with column updates of fixed length (as the solves'); any
         // other size the same arithmetic with loops of run-time length.
-        let mut invertible = match (n, m) {
-            (14, 10) => eliminate_fixed::<14, 10>(&mut a, &mut swaps),
-            (16, 12) => eliminate_fixed::<16, 12>(&mut a, &mut swaps),
-            (18, 14) => eliminate_fixed::<18, 14>(&mut a, &mut swaps),
-            _ => eliminate(n, m, &mut a, &mut swaps, &mut vec![0.0; n]),
-        }?;
+        let eliminated = match (n, m) {
+            (14, 10) => eliminate_fixed::<14, 10>(a, swaps),
+            (16, 12) => eliminate_fixed::<16, 12>(a, swaps),
+            (18, 14) => eliminate_fixed::<18, 14>(a, swaps),
+            _ => eliminate(n, m, a, swaps, &mut vec![0.0; n]),
+        };
+        let Some(mut invertible) = eliminated else {
+            return false;
+        };
         for k in m..n {
             let pivot = a[k * n + k];
             if pivot == 0.0 || !pivot.is_finite() {
                 invertible = false;
             }
         }
-        let mut u = vec![0.0; m * m + n + m];
+        let u = &mut self.u;
+        u.clear();
+        u.resize(m * m + n + m, 0.0);
         let (upper, rest) = u.split_at_mut(m * m);
         let (pivots, inverse) = rest.split_at_mut(n);
         for (k, p) in pivots.iter_mut().enumerate() {
@@ -133,14 +156,8 @@ impl DenseLu {
             upper[j * m..j * m + j].copy_from_slice(&column[..j]);
             column[..=j].fill(0.0);
         }
-        Some(Self {
-            n,
-            m,
-            lower: a,
-            u,
-            swaps,
-            invertible,
-        })
+        (self.n, self.m, self.invertible) = (n, m, invertible);
+        true
     }
 
     /// `U`'s first `m` columns (`m × m`, column-major), zero on and below the diagonal.
@@ -404,10 +421,56 @@ mod tests {
     /// The full elimination of `c₀I + c₁J`, without the trailing-block shortcut.
     fn full(c0: f64, c1: f64, j: &DMatrix<f64>) -> DenseLu {
         let n = j.nrows();
-        let a = (0..n * n)
-            .map(|k| c1 * j[(k % n, k / n)] + if k / n == k % n { c0 } else { 0.0 })
-            .collect();
-        DenseLu::factor(n, n, a).expect("the full elimination refuses no pivot")
+        let mut lu = DenseLu::shifted(c0, c1, j);
+        assert!(
+            lu.factor(n, n, c0, c1, j.as_slice()),
+            "the full elimination refuses no pivot"
+        );
+        lu
+    }
+
+    #[test]
+    fn refactorising_in_place_gives_a_fresh_factorisations_result() {
+        // One LU refactorised over matrices of other sizes and shapes (the shortcut, the
+        // full elimination, the fallback from one to the other) is each time what a new
+        // one is, to the bit, and solves alike.
+        let b = |n: usize| DVector::from_fn(n, |i, _| 1.0 + i as f64 * 0.37);
+        let mut lu = DenseLu::shifted(1.0, -1e-3, &with_quadratures(16, 4, 3, 1e-3));
+        // Trailing rows far larger than the leading block: the shortcut falls back.
+        let fallback = with_quadratures(8, 3, 12, 1e9);
+        for (j, c) in [
+            (with_quadratures(14, 4, 4, 1e-3), -2.5e-5),
+            (matrix(6, 5), 0.3),
+            (fallback.clone(), -1.0),
+            (with_quadratures(18, 4, 6, 1e-3), -1e-4),
+            (with_quadratures(16, 4, 7, 1e-3), -1e-3),
+        ] {
+            lu.reshift(1.0, c, &j);
+            let fresh = DenseLu::shifted(1.0, c, &j);
+            assert_eq!(
+                (lu.n, lu.m, lu.invertible),
+                (fresh.n, fresh.m, fresh.invertible)
+            );
+            assert_eq!(lu.swaps, fresh.swaps);
+            assert_eq!(lu.lower.len(), fresh.lower.len());
+            assert!(
+                lu.lower
+                    .iter()
+                    .zip(&fresh.lower)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
+            assert!(
+                lu.u.iter()
+                    .zip(&fresh.u)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
+            assert_eq!(lu.u.len(), fresh.u.len());
+            let (mut x, mut y) = (b(j.nrows()), b(j.nrows()));
+            assert!(lu.solve_mut(&mut x) && fresh.solve_mut(&mut y));
+            assert_eq!(x, y);
+        }
+        lu.reshift(1.0, -1.0, &fallback);
+        assert_eq!(lu.m, 8, "the fallback was taken");
     }
 
     #[test]

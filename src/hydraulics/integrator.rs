@@ -227,6 +227,7 @@ impl Workspace {
     pub fn new(n: usize) -> Self {
         Self {
             jac: KeptJacobian::new(n),
+            lu_step: None,
             lu: None,
             j_fresh: false,
             ks: (0..4).map(|_| DVector::zeros(n)).collect(),
@@ -273,7 +274,7 @@ impl Workspace {
     /// valve command): the next step evaluates a new one, and BDF restarts at order 1.
     pub fn invalidate(&mut self) {
         self.jac.valid = false;
-        self.lu = None;
+        self.lu_step = None;
         self.bdf.reset();
     }
 }
@@ -318,7 +319,10 @@ const NEWTON_FAILURE_FACTOR: f64 = 0.25;
 #[derive(Clone)]
 pub struct Workspace {
     jac: KeptJacobian,
-    lu: Option<(f64, DenseLu)>,
+    /// The step `h` of the LU of `I − hγJ` in `lu`; `None` when there is no valid one.
+    lu_step: Option<f64>,
+    /// That LU (its buffers kept for the next factorisation while `lu_step` is `None`).
+    lu: Option<DenseLu>,
     j_fresh: bool,
     ks: Vec<DVector<f64>>,
     z: DVector<f64>,
@@ -393,13 +397,17 @@ impl Dirk {
         if !w.jac.valid {
             w.jac.refresh(sys, t, y, stats);
             w.j_fresh = true;
-            w.lu = None;
+            w.lu_step = None;
         }
-        if w.lu.as_ref().is_none_or(|(hl, _)| *hl != h) {
-            w.lu = Some((h, DenseLu::shifted(1.0, -hg, &w.jac.j)));
+        if w.lu_step != Some(h) {
+            match &mut w.lu {
+                Some(lu) => lu.reshift(1.0, -hg, &w.jac.j),
+                None => w.lu = Some(DenseLu::shifted(1.0, -hg, &w.jac.j)),
+            }
+            w.lu_step = Some(h);
             stats.lu_decompositions += 1;
         }
-        let (_, lu) = w.lu.take()?;
+        let lu = w.lu.take()?;
         absolute_tolerances(sys, self.atol, &mut w.tol);
         let stages = tab.b.len();
         while w.ks.len() < stages {
@@ -540,7 +548,7 @@ impl Dirk {
             stats.newton_failures += 1;
             None
         };
-        w.lu = Some((h, lu));
+        w.lu = Some(lu);
         w.j_fresh = false;
         result
     }
@@ -646,7 +654,7 @@ impl Dirk {
             // Equal steps no longer than hh (nor h_max), on the LU's step where that is
             // a rounding error away.
             hh = hh.min(self.h_max);
-            let (step, last) = next_step(t_end - t, hh, w.lu.as_ref().map(|(hl, _)| *hl));
+            let (step, last) = next_step(t_end - t, hh, w.lu_step);
             let stale = !w.j_fresh && w.jac.valid;
             let iterations = stats.newton_iterations;
             let result = self.step_with(sys, t, y, step, stats, w);
