@@ -245,13 +245,9 @@ impl History {
             }
         }
         for (j, out) in self.tmp.iter_mut().enumerate().take(k + 1) {
-            let out = out.as_mut_slice();
             out.fill(0.0);
             for (d, row) in self.d.iter().zip(&ru).take(k + 1) {
-                let w = row[j];
-                for (o, &x) in out.iter_mut().zip(d.as_slice()) {
-                    *o += w * x;
-                }
+                add_scaled(out, row[j], d);
             }
         }
         for (d, t) in self.d.iter_mut().zip(self.tmp.iter_mut()).take(k + 1) {
